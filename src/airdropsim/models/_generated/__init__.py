@@ -1,0 +1,1 @@
+"""Generated numeric kernels (see airdropsim.models.codegen)."""

@@ -1,0 +1,1 @@
+"""airdropsim.report layer."""

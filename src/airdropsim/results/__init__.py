@@ -1,0 +1,1 @@
+"""airdropsim.results layer."""
