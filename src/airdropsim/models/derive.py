@@ -325,9 +325,7 @@ def derive_rigid() -> Derivation:
     # rigid model's M and f depend on no coordinate (body-frame speeds, gravity given
     # in body axes), so a placeholder coordinate with a trivial equation is enough.
     placeholder = me.dynamicsymbols("placeholder")
-    kane = me.KanesMethod(
-        frame_n, q_ind=[placeholder], u_ind=u, kd_eqs=[placeholder.diff() - u[0]]
-    )
+    kane = me.KanesMethod(frame_n, q_ind=[placeholder], u_ind=u, kd_eqs=[placeholder.diff() - u[0]])
     kane.kanes_equations([body, added], loads)
     speeds = sm.symbols("v_x v_y v_z w_x w_y w_z", real=True)
     mass = _to_plain(kane.mass_matrix, u, list(speeds))

@@ -1,0 +1,285 @@
+"""The one seam to scipy's ``solve_ivp``: integrate a model from a scenario.
+
+Ground contact of the UAV mass centre is a terminal event; ``t_end`` is the other
+stop.  A run that blows up (non-finite state, runaway speed) raises
+:class:`SimulationError` instead of returning NaN rows.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from airdropsim.models import layout as L
+from airdropsim.models import multibody, pointmass, rigid
+from airdropsim.models.params import pack_params
+from airdropsim.models.system import (
+    Model,
+    angular_rate,
+    attitude,
+    get_model,
+    no_turbulence,
+    uav_height,
+    uav_velocity,
+    wind_params,
+)
+from airdropsim.physics.canopy import steady_descent_rate
+from airdropsim.results.trajectory import Trajectory
+from airdropsim.scenario.schema import Scenario
+
+#: Speed above which a state is declared blown up, m/s.
+RUNAWAY_SPEED = 2000.0
+
+
+class SimulationError(RuntimeError):
+    """A numerical failure: blow-up, non-finite state, or solver failure."""
+
+
+@dataclass
+class RawSolution:
+    """States on the output grid plus solver statistics."""
+
+    t: np.ndarray
+    y: np.ndarray  # (n, state)
+    t_steps: np.ndarray  # solver's own step times
+    y_steps: np.ndarray
+    nfev: int
+    status: str  # "ground", "t_end"
+    wall_time: float
+
+
+def _rhs_closure(model: Model, p, wp, turb):
+    t0, dt, table = turb
+    rhs = model.rhs
+
+    def fun(t, y):
+        d = np.empty_like(y)
+        rhs(t, y, p, wp, t0, dt, table, d)
+        return d
+
+    return fun
+
+
+def integrate(
+    scenario: Scenario,
+    model: str | Model = "multibody",
+    *,
+    y0: np.ndarray | None = None,
+    t0: float = 0.0,
+    params: np.ndarray | None = None,
+    turbulence: tuple[float, float, np.ndarray] | None = None,
+) -> RawSolution:
+    """Integrate ``model`` for ``scenario``; return the raw states.
+
+    Raises
+    ------
+    SimulationError
+        If the solver fails or the state becomes non-finite or runs away.
+    """
+    m = get_model(model) if isinstance(model, str) else model
+    p = pack_params(scenario) if params is None else params
+    wp = wind_params(scenario)
+    turb = no_turbulence() if turbulence is None else turbulence
+    y_init = m.initial_state(scenario, p) if y0 is None else np.asarray(y0, dtype=float)
+    fun = _rhs_closure(m, p, wp, turb)
+    ig = scenario.integrator
+
+    def ground(t, y):
+        return uav_height(m, y, p)
+
+    ground.terminal = True
+    ground.direction = -1
+
+    def runaway(t, y):
+        if not np.all(np.isfinite(y)):
+            return -1.0
+        return RUNAWAY_SPEED - float(np.max(np.abs(y)))
+
+    runaway.terminal = True
+    runaway.direction = -1
+
+    t_end = t0 + ig.t_end
+    n_out = int(math.floor((t_end - t0) / ig.output_dt + 1e-9)) + 1
+    t_eval = t0 + ig.output_dt * np.arange(n_out)
+    start = time.perf_counter()
+    with np.errstate(all="ignore"):
+        sol = solve_ivp(
+            fun,
+            (t0, t_end),
+            y_init,
+            method=ig.method,
+            rtol=ig.rtol,
+            atol=ig.atol,
+            max_step=ig.max_step,
+            t_eval=None,
+            dense_output=True,
+            events=(ground, runaway),
+        )
+    wall = time.perf_counter() - start
+    if sol.status == -1:
+        raise SimulationError(f"integration failed at t = {sol.t[-1]:.4g} s: {sol.message}")
+    if len(sol.t_events[1]):
+        raise SimulationError(
+            f"integration blew up at t = {sol.t_events[1][0]:.4g} s "
+            f"(a state exceeded {RUNAWAY_SPEED:g} or became non-finite)"
+        )
+    if not np.all(np.isfinite(sol.y)):
+        raise SimulationError("integration produced a non-finite state")
+    t_stop = sol.t[-1]
+    t_out = t_eval[t_eval < t_stop - 1e-12]
+    if len(t_out) == 0 or t_out[-1] < t_stop:
+        t_out = np.append(t_out, t_stop)
+    y_out = sol.sol(t_out).T
+    y_out[-1] = sol.y[:, -1]
+    status = "ground" if len(sol.t_events[0]) else "t_end"
+    return RawSolution(t_out, y_out, sol.t, sol.y.T, int(sol.nfev), status, wall)
+
+
+def _riser_forces(m: Model, t, y, p, wp, turb) -> np.ndarray:
+    t0, dt, table = turb
+    out = np.empty(len(t))
+    for i in range(len(t)):
+        if m.name == "multibody":
+            f = multibody.riser_force(t[i], y[i], p, wp, t0, dt, table)
+        else:
+            f = _payload_riser_force(m, t[i], y[i], p, wp, turb)
+        out[i] = float(np.linalg.norm(f))
+    return out
+
+
+def _payload_riser_force(m: Model, t, y, p, wp, turb) -> np.ndarray:
+    """Riser force from the momentum balance of the payload side (UAV + bearing).
+
+    The payload's own aerodynamic force is neglected here against the riser load.
+    """
+    t0, dt, table = turb
+    d = np.empty_like(y)
+    m.rhs(t, y, p, wp, t0, dt, table, d)
+    m_payload = p[L.P_M_UAV] + p[L.P_M_BEARING]
+    g = np.array([0.0, -p[L.P_GRAVITY], 0.0])
+    if m.name == "pointmass":
+        a = d[L.M_V : L.M_V + 3]
+    else:
+        from airdropsim.physics.rotation import quat_to_dcm
+
+        c = np.empty((3, 3))
+        quat_to_dcm(y[L.R_Q : L.R_Q + 4], c)
+        v = y[L.R_V : L.R_V + 3]
+        w = y[L.R_W : L.R_W + 3]
+        r = np.array([p[L.P_RB_X_UAV], 0.0, 0.0])
+        a_body = d[L.R_V : L.R_V + 3] + np.cross(w, v)
+        a_body += np.cross(d[L.R_W : L.R_W + 3], r) + np.cross(w, np.cross(w, r))
+        a = c @ a_body
+    return m_payload * (a - g)
+
+
+def simulate(scenario: Scenario, model: str = "multibody") -> Trajectory:
+    """Simulate the descent; return the trajectory with its output columns."""
+    m = get_model(model)
+    p = pack_params(scenario)
+    turb = no_turbulence()
+    wp = wind_params(scenario)
+    raw = integrate(scenario, m, params=p, turbulence=turb)
+    cols = output_columns(m, scenario, raw.t, raw.y, p)
+    t_dense = np.union1d(raw.t, raw.t_steps)
+    y_dense = np.vstack([raw.y, raw.y_steps])[np.argsort(np.concatenate([raw.t, raw.t_steps]))]
+    _, unique = np.unique(np.sort(np.concatenate([raw.t, raw.t_steps])), return_index=True)
+    y_dense = y_dense[unique]
+    riser = _riser_forces(m, t_dense, y_dense, p, wp, turb)
+    cols["riser_force"] = np.interp(raw.t, t_dense, riser)
+    summary = _summary(
+        m, scenario, cols, raw, p, float(riser.max()), float(t_dense[riser.argmax()])
+    )
+    return Trajectory(m.name, cols, summary)
+
+
+def output_columns(m: Model, scenario: Scenario, t, y, p) -> dict[str, np.ndarray]:
+    """Output columns (docs/outputs.md) from states ``y`` (n, size) at times ``t``."""
+    pos = m.positions(y, p)
+    v = uav_velocity(m, y, p)
+    att = attitude(m, y, pos, v)
+    cols: dict[str, np.ndarray] = {"t": np.asarray(t, dtype=float)}
+    r = pos["uav"]
+    cols["x"], cols["y"], cols["z"] = r[:, 0], r[:, 1], r[:, 2]
+    cols["vx"], cols["vy"], cols["vz"] = v[:, 0], v[:, 1], v[:, 2]
+    cols["descent_rate"] = -v[:, 1]
+    cols["speed"] = np.linalg.norm(v, axis=1)
+    cols["airspeed"] = np.linalg.norm(v - _wind_at_points(scenario, t, r), axis=1)
+    cols["pitch"] = np.degrees(att["pitch"])
+    cols["yaw"] = np.degrees(att["yaw"])
+    cols["roll"] = np.degrees(att["roll"])
+    cols["pitch_deviation"] = cols["pitch"] - scenario.release.hanging_pitch
+    cols["tilt"] = np.degrees(np.arccos(np.clip(-att["nose"][:, 1], -1.0, 1.0)))
+    if m.name == "pointmass":
+        # turn rate of the velocity vector stands in for the body rate
+        dt = np.gradient(cols["t"]) if len(t) > 1 else np.ones(1)
+        nose = att["nose"]
+        dn = np.gradient(nose, axis=0) / dt[:, None] if len(t) > 1 else np.zeros_like(nose)
+        cols["angular_rate"] = np.degrees(np.linalg.norm(dn, axis=1))
+    else:
+        cols["angular_rate"] = np.degrees(angular_rate(m, y))
+    cm, ch = pos["cm"], pos["chute"]
+    cols["cm_x"], cols["cm_y"], cols["cm_z"] = cm[:, 0], cm[:, 1], cm[:, 2]
+    cols["chute_x"], cols["chute_y"], cols["chute_z"] = ch[:, 0], ch[:, 1], ch[:, 2]
+    riser_dir = ch - r
+    norm = np.linalg.norm(riser_dir, axis=1)
+    cosang = np.where(
+        norm > 0, -np.einsum("ij,ij->i", att["nose"], riser_dir) / np.where(norm > 0, norm, 1), 1
+    )
+    cols["riser_angle"] = np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
+    if m.name == "multibody":
+        cols["bearing_angle"] = np.degrees(y[:, L.S_BEARING_ANGLE])
+        for i in range(6):
+            cols[f"q{i + 1}"] = y[:, L.S_MODE_Q + i]
+    return cols
+
+
+def _wind_at_points(scenario: Scenario, t, r) -> np.ndarray:
+    from airdropsim.physics.wind import wind_at
+
+    wp = wind_params(scenario)
+    t0, dt, table = no_turbulence()
+    return np.array([wind_at(ti, ri[1], wp, t0, dt, table) for ti, ri in zip(t, r, strict=True)])
+
+
+def _summary(m, scenario, cols, raw, p, peak_riser, t_peak) -> dict:
+    window = scenario.stabilization.steady_window
+    t = cols["t"]
+    tail = t >= t[-1] - window
+    steady = float(np.mean(cols["descent_rate"][tail]))
+    rho_end = _density(scenario, float(cols["y"][-1]))
+    m_total = p[L.P_M_TOTAL]
+    analytic = (
+        steady_descent_rate(m_total, p[L.P_GRAVITY], rho_end, pointmass.drag_area(p))
+        if rho_end > 0
+        else float("inf")
+    )
+    end = {k: float(v[-1]) for k, v in cols.items()}
+    return {
+        "model": m.name,
+        "scenario": scenario.to_dict(),
+        "stop": raw.status,
+        "end_state": end,
+        "peak_riser_force": peak_riser,
+        "peak_riser_force_time": t_peak,
+        "steady_descent_rate": steady,
+        "analytic_descent_rate_at_end": analytic,
+        "rhs_evaluations": raw.nfev,
+        "solver_steps": len(raw.t_steps) - 1,
+        "wall_time_s": raw.wall_time,
+    }
+
+
+def _density(scenario: Scenario, height_agl: float) -> float:
+    if scenario.atmosphere.model == "vacuum":
+        return 0.0
+    from airdropsim.physics.atmosphere import isa_density
+
+    return float(isa_density(height_agl + scenario.atmosphere.ground_elevation))
+
+
+__all__ = ["RawSolution", "SimulationError", "integrate", "output_columns", "simulate", "rigid"]

@@ -1,0 +1,126 @@
+"""Named layouts of the state and parameter vectors.
+
+Integer constants (``numba`` folds them into the compiled kernels) and a
+:class:`Layout` that maps names to slices for Python-side code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class Layout:
+    """Ordered named blocks of a flat vector."""
+
+    blocks: dict[str, tuple[int, int]] = field(default_factory=dict)
+    size: int = 0
+
+    def add(self, name: str, length: int = 1) -> int:
+        """Append a block; return its first index."""
+        start = self.size
+        self.blocks[name] = (start, length)
+        self.size += length
+        return start
+
+    def slice(self, name: str) -> slice:
+        start, length = self.blocks[name]
+        return slice(start, start + length)
+
+    def index(self, name: str) -> int:
+        return self.blocks[name][0]
+
+    def names(self) -> list[str]:
+        return list(self.blocks)
+
+
+# --- multibody state (34) ------------------------------------------------------
+MULTIBODY_STATE = Layout()
+S_R_UAV = MULTIBODY_STATE.add("r_uav_ground", 3)  # UAV mass centre, ground frame, m
+S_Q_UAV = MULTIBODY_STATE.add("quat_uav", 4)  # ground -> UAV body quaternion
+S_BEARING_ANGLE = MULTIBODY_STATE.add("bearing_angle", 1)  # rad about UAV x
+S_Q_CHUTE = MULTIBODY_STATE.add("quat_chute_rel", 4)  # bearing -> chute quaternion
+S_V_UAV = MULTIBODY_STATE.add("v_uav_body", 3)  # UAV mass-centre velocity, UAV axes, m/s
+S_W_UAV = MULTIBODY_STATE.add("omega_uav_body", 3)  # UAV angular velocity, UAV axes, rad/s
+S_BEARING_RATE = MULTIBODY_STATE.add("bearing_rate", 1)  # rad/s
+S_W_REL = MULTIBODY_STATE.add("omega_chute_rel", 3)  # chute rel. bearing, chute axes, rad/s
+S_MODE_Q = MULTIBODY_STATE.add("modal_q", 6)  # m
+S_MODE_QD = MULTIBODY_STATE.add("modal_qdot", 6)  # m/s
+S_SPEEDS = S_V_UAV  # the 10 generalized speeds are contiguous
+MULTIBODY_STATE_SIZE = MULTIBODY_STATE.size
+
+# --- rigid state (13) -----------------------------------------------------------
+RIGID_STATE = Layout()
+R_R_CM = RIGID_STATE.add("r_cm_ground", 3)  # system mass centre, ground frame, m
+R_Q = RIGID_STATE.add("quat_body", 4)
+R_V = RIGID_STATE.add("v_cm_body", 3)
+R_W = RIGID_STATE.add("omega_body", 3)
+RIGID_STATE_SIZE = RIGID_STATE.size
+
+# --- point-mass state (6) -------------------------------------------------------
+POINTMASS_STATE = Layout()
+M_R = POINTMASS_STATE.add("r_cm_ground", 3)
+M_V = POINTMASS_STATE.add("v_cm_ground", 3)
+POINTMASS_STATE_SIZE = POINTMASS_STATE.size
+
+# --- shared parameter vector ------------------------------------------------------
+# The first 17 entries are the multibody kernel's PARAMS (same order), so the
+# kernel reads them directly; the rest feed the load models.
+PARAMS = Layout()
+P_M_UAV = PARAMS.add("m_uav")
+P_I_UAV = PARAMS.add("i_uav", 3)
+P_M_BEARING = PARAMS.add("m_bearing")
+P_I_BEARING_AX = PARAMS.add("i_bearing_ax")
+P_I_BEARING_TR = PARAMS.add("i_bearing_tr")
+P_L_BEARING = PARAMS.add("l_bearing")
+P_L_JOINT = PARAMS.add("l_joint")
+P_M_CHUTE = PARAMS.add("m_chute")
+P_I_CHUTE_AX = PARAMS.add("i_chute_ax")
+P_I_CHUTE_TR = PARAMS.add("i_chute_tr")
+P_L_CHUTE = PARAMS.add("l_chute")
+P_M_ADDED = PARAMS.add("m_added")
+P_I_ADDED_AX = PARAMS.add("i_added_ax")
+P_I_ADDED_TR = PARAMS.add("i_added_tr")
+P_L_ADDED = PARAMS.add("l_added")
+N_KERNEL_PARAMS = PARAMS.size
+P_GRAVITY = PARAMS.add("gravity")
+P_VACUUM = PARAMS.add("vacuum")  # 1.0: no air
+P_GROUND_ELEVATION = PARAMS.add("ground_elevation")
+P_UAV_LENGTH = PARAMS.add("uav_length")
+P_UAV_DIAMETER = PARAMS.add("uav_diameter")
+P_UAV_CA = PARAMS.add("uav_axial_coefficient")
+P_UAV_CNA = PARAMS.add("uav_normal_force_slope")
+P_UAV_CDC = PARAMS.add("uav_crossflow_drag")
+P_UAV_XCP = PARAMS.add("uav_centre_of_pressure")
+P_UAV_CMQ = PARAMS.add("uav_pitch_damping")
+P_UAV_CLP = PARAMS.add("uav_roll_damping")
+P_CH_AREA = PARAMS.add("chute_area")
+P_CH_DIAMETER = PARAMS.add("chute_diameter")
+P_CH_CD0 = PARAMS.add("chute_cd0")
+P_CH_CNA = PARAMS.add("chute_normal_force_slope")
+P_CH_STABILITY = PARAMS.add("chute_stability")
+P_CH_TRIM = PARAMS.add("chute_trim_angle")
+P_CH_CM0 = PARAMS.add("chute_cm0")
+P_CH_APPARENT = PARAMS.add("chute_apparent_mass_on")
+P_CH_POROSITY = PARAMS.add("chute_porosity")
+P_CH_AI_FACTOR = PARAMS.add("chute_apparent_inertia_factor")
+P_BEARING_FRICTION = PARAMS.add("bearing_friction")
+P_MODES_ON = PARAMS.add("modes_on")
+P_ETA_ASYM = PARAMS.add("eta_asym")
+P_OMEGA_N = PARAMS.add("modal_omega", 6)
+P_ZETA = PARAMS.add("modal_zeta", 6)
+P_MODAL_MASS = PARAMS.add("modal_mass", 6)
+P_ETA = PARAMS.add("modal_eta", 6)
+P_CD_I = PARAMS.add("modal_cd", 6)
+P_CDR_I = PARAMS.add("modal_cd_rate", 6)
+P_CL_I = PARAMS.add("modal_cl", 6)
+P_CM_I = PARAMS.add("modal_cm", 6)
+P_MODE_DIR = PARAMS.add("modal_direction", 6)  # canopy.MODE_AXIAL / MODE_Y / MODE_Z
+P_PARTICIPATION = PARAMS.add("modal_participation", 6)
+# rigid-model geometry (positions along the locked body axis from the system CM)
+P_RB_X_UAV = PARAMS.add("rigid_x_uav")  # UAV mass centre, m (forward positive)
+P_RB_X_CANOPY = PARAMS.add("rigid_x_canopy")  # canopy centre, m (negative: behind)
+P_RB_I_AX = PARAMS.add("rigid_i_ax")  # composite inertia about the CM, kg m^2
+P_RB_I_TR = PARAMS.add("rigid_i_tr")
+P_M_TOTAL = PARAMS.add("m_total")
+N_PARAMS = PARAMS.size

@@ -1,0 +1,201 @@
+"""The three fidelities behind one interface (MODEL.md section 4).
+
+Each :class:`Model` knows its compiled right-hand side, how to build its initial
+state from a scenario, where the UAV is, and how to turn states into output columns.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from airdropsim.models import layout as L
+from airdropsim.models import multibody, pointmass, rigid
+from airdropsim.physics.rotation import (
+    dcm_to_pitch_yaw_roll,
+    quat_from_pitch_yaw_roll,
+    quat_multiply,
+    quat_to_dcm,
+)
+from airdropsim.physics.wind import N_WIND_PARAMS, pack_wind_params
+from airdropsim.scenario.schema import Scenario
+
+MODEL_NAMES = ("multibody", "rigid", "pointmass")
+
+
+class ModelError(ValueError):
+    """Unknown model name."""
+
+
+@dataclass(frozen=True)
+class Model:
+    """One fidelity level."""
+
+    name: str
+    rhs: Callable
+    state_size: int
+    initial_state: Callable[[Scenario, np.ndarray], np.ndarray]
+    positions: Callable[[np.ndarray, np.ndarray], dict]
+    uav_height_index: int | None  # state index of the UAV's height, if direct
+
+
+def wind_params(scenario: Scenario) -> np.ndarray:
+    """Flat wind parameter vector read by the compiled wind evaluator."""
+    return pack_wind_params(speed=scenario.wind.speed, from_heading_deg=scenario.wind.from_heading)
+
+
+def no_turbulence() -> tuple[float, float, np.ndarray]:
+    """Turbulence table arguments for a run without turbulence."""
+    return 0.0, 1.0, np.zeros((1, 3))
+
+
+def deployment_velocity(scenario: Scenario) -> np.ndarray:
+    """Ground-frame velocity at ejection, m/s."""
+    d = scenario.deployment
+    return np.array([d.horizontal_speed, -d.descent_rate, d.cross_track_speed])
+
+
+def deployment_attitude(scenario: Scenario) -> np.ndarray:
+    """UAV quaternion (ground -> body) at ejection."""
+    d = scenario.deployment
+    return quat_from_pitch_yaw_roll(
+        math.radians(d.pitch), math.radians(d.yaw), math.radians(d.roll)
+    )
+
+
+def _multibody_initial(scenario: Scenario, p: np.ndarray) -> np.ndarray:
+    d = scenario.deployment
+    y = np.zeros(L.MULTIBODY_STATE_SIZE)
+    y[L.S_R_UAV + 1] = d.altitude
+    q = deployment_attitude(scenario)
+    y[L.S_Q_UAV : L.S_Q_UAV + 4] = q
+    y[L.S_Q_CHUTE : L.S_Q_CHUTE + 4] = quat_multiply(
+        quat_from_pitch_yaw_roll(math.radians(d.chute_pitch), 0.0, 0.0),
+        quat_from_pitch_yaw_roll(0.0, math.radians(d.chute_yaw), 0.0),
+    )
+    c_nb = np.empty((3, 3))
+    quat_to_dcm(q, c_nb)
+    y[L.S_V_UAV : L.S_V_UAV + 3] = c_nb.T @ deployment_velocity(scenario)
+    modes = scenario.parachute.modes
+    if modes.enabled and modes.initial == "equilibrium":
+        _modal_equilibrium(y, p)
+    return y
+
+
+def _modal_equilibrium(y: np.ndarray, p: np.ndarray, iterations: int = 8) -> None:
+    """Set the modal displacements to their static equilibrium under the initial load.
+
+    Fixed-point iteration ``q <- q + q''(q) / w^2`` (the load depends weakly on ``q``
+    through the incidence shift).
+    """
+    omega2 = p[L.P_OMEGA_N : L.P_OMEGA_N + 6] ** 2
+    wp = np.zeros(N_WIND_PARAMS)
+    t0, dt, table = no_turbulence()
+    d = np.empty_like(y)
+    for _ in range(iterations):
+        multibody.rhs(0.0, y, p, wp, t0, dt, table, d)
+        y[L.S_MODE_Q : L.S_MODE_Q + 6] += d[L.S_MODE_QD : L.S_MODE_QD + 6] / omega2
+
+
+def _rigid_initial(scenario: Scenario, p: np.ndarray) -> np.ndarray:
+    d = scenario.deployment
+    y = np.zeros(L.RIGID_STATE_SIZE)
+    q = deployment_attitude(scenario)
+    c_nb = np.empty((3, 3))
+    quat_to_dcm(q, c_nb)
+    # the UAV mass centre starts at the origin's vertical, as in the multibody model
+    y[L.R_R_CM : L.R_R_CM + 3] = np.array([0.0, d.altitude, 0.0]) - p[L.P_RB_X_UAV] * c_nb[:, 0]
+    y[L.R_Q : L.R_Q + 4] = q
+    y[L.R_V : L.R_V + 3] = c_nb.T @ deployment_velocity(scenario)
+    return y
+
+
+def _pointmass_initial(scenario: Scenario, p: np.ndarray) -> np.ndarray:
+    y = np.zeros(L.POINTMASS_STATE_SIZE)
+    y[L.M_R + 1] = scenario.deployment.altitude
+    y[L.M_V : L.M_V + 3] = deployment_velocity(scenario)
+    return y
+
+
+MODELS: dict[str, Model] = {
+    "multibody": Model(
+        "multibody",
+        multibody.rhs,
+        L.MULTIBODY_STATE_SIZE,
+        _multibody_initial,
+        multibody.positions,
+        L.S_R_UAV + 1,
+    ),
+    "rigid": Model("rigid", rigid.rhs, L.RIGID_STATE_SIZE, _rigid_initial, rigid.positions, None),
+    "pointmass": Model(
+        "pointmass",
+        pointmass.rhs,
+        L.POINTMASS_STATE_SIZE,
+        _pointmass_initial,
+        pointmass.positions,
+        L.M_R + 1,
+    ),
+}
+
+
+def get_model(name: str) -> Model:
+    """The model called ``name`` (one of :data:`MODEL_NAMES`)."""
+    try:
+        return MODELS[name]
+    except KeyError:
+        raise ModelError(f"--model: unknown model {name!r}; choose one of {MODEL_NAMES}") from None
+
+
+def uav_height(model: Model, y: np.ndarray, p: np.ndarray) -> float:
+    """Height of the UAV mass centre above ground for one state."""
+    if model.uav_height_index is not None:
+        return float(y[model.uav_height_index])
+    c = np.empty((3, 3))
+    quat_to_dcm(y[L.R_Q : L.R_Q + 4], c)
+    return float(y[L.R_R_CM + 1] + p[L.P_RB_X_UAV] * c[1, 0])
+
+
+def uav_velocity(model: Model, y: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Ground-frame velocity of the UAV mass centre for states (n, size)."""
+    n = y.shape[0]
+    out = np.empty((n, 3))
+    c = np.empty((3, 3))
+    for i in range(n):
+        if model.name == "multibody":
+            quat_to_dcm(y[i, L.S_Q_UAV : L.S_Q_UAV + 4], c)
+            out[i] = c @ y[i, L.S_V_UAV : L.S_V_UAV + 3]
+        elif model.name == "rigid":
+            quat_to_dcm(y[i, L.R_Q : L.R_Q + 4], c)
+            w = y[i, L.R_W : L.R_W + 3]
+            v_u = y[i, L.R_V : L.R_V + 3] + np.cross(w, [p[L.P_RB_X_UAV], 0.0, 0.0])
+            out[i] = c @ v_u
+        else:
+            out[i] = y[i, L.M_V : L.M_V + 3]
+    return out
+
+
+def attitude(model: Model, y: np.ndarray, positions: dict, v_uav: np.ndarray) -> dict:
+    """UAV attitude columns (radians) and body angular rate (rad/s)."""
+    if model.name == "pointmass":
+        # aligned with the flight path: nose along the velocity, no roll
+        vx, vy, vz = v_uav[:, 0], v_uav[:, 1], v_uav[:, 2]
+        horiz = np.hypot(vx, vz)
+        pitch = np.arctan2(vy, np.where(horiz > 0, horiz, 1e-300))
+        yaw = np.arctan2(-vz, np.where(horiz > 0, vx, 1.0))
+        nose = v_uav / np.linalg.norm(v_uav, axis=1, keepdims=True)
+        return {"pitch": pitch, "yaw": yaw, "roll": np.zeros_like(pitch), "nose": nose}
+    dcm = positions["dcm_uav"]
+    pitch, yaw, roll = dcm_to_pitch_yaw_roll(dcm)
+    return {"pitch": pitch, "yaw": yaw, "roll": roll, "nose": dcm[:, :, 0]}
+
+
+def angular_rate(model: Model, y: np.ndarray) -> np.ndarray:
+    """Magnitude of the UAV's angular velocity, rad/s (pointmass: none, see caller)."""
+    if model.name == "multibody":
+        return np.linalg.norm(y[:, L.S_W_UAV : L.S_W_UAV + 3], axis=1)
+    if model.name == "rigid":
+        return np.linalg.norm(y[:, L.R_W : L.R_W + 3], axis=1)
+    raise ValueError("the point-mass model has no body rates")

@@ -1,0 +1,712 @@
+"""Wind models: steady wind, shear profiles, Dryden turbulence and discrete gusts.
+
+Frame and units
+---------------
+Ground frame: ``x`` along the carrier's track, ``y`` up, ``z = x cross y`` cross-track
+(to the right of the track).  A *heading* is an angle in degrees measured clockwise from
+``+x`` as seen from above, so 90 deg points to ``+z``.  SI units throughout (m, s, m/s);
+the MIL-F-8785C formulas, written in feet, are converted internally.
+
+Contents
+--------
+* :func:`steady_wind_vector` -- a uniform wind given by speed and meteorological
+  "from" heading;
+* :func:`shear_factor_power`, :func:`shear_factor_log` -- height profiles of the mean
+  wind, as a factor applied to the wind at a reference height;
+* :func:`dryden_parameters`, :func:`dryden_series` -- MIL-F-8785C Dryden turbulence
+  intensities, scale lengths and sampled gust time series;
+* :func:`gust_uvw_to_ground` -- rotate turbulence-axis gusts into the ground frame;
+* :func:`one_minus_cosine_gust` -- the discrete "1 - cosine" gust;
+* :func:`wind_at`, :func:`pack_wind_params` -- the compiled evaluator used inside the
+  integration loop and the packing of its flat parameter array.
+
+References
+----------
+MIL-F-8785C, *Military Specification: Flying Qualities of Piloted Airplanes*, US DoD,
+5 November 1980, sec. 3.7 (atmospheric disturbances).
+MIL-HDBK-1797, *Flying Qualities of Piloted Aircraft*, US DoD, 1997.
+Hoblit, F. M., *Gust Loads on Aircraft: Concepts and Applications*, AIAA, 1988.
+Van Loan, C. F., "Computing integrals involving the matrix exponential", IEEE Trans.
+Automatic Control 23(3), 395-404, 1978.
+Berndt, J. S. et al., JSBSim flight dynamics model, ``FGWinds`` (the 1000-2000 ft blend).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from scipy.linalg import expm, solve_continuous_lyapunov
+
+__all__ = [
+    "ALPHA_DEFAULT",
+    "Z0_TERMINAL_M",
+    "Z0_OTHER_M",
+    "H_REF_MILSPEC_M",
+    "H_REF_ANEMOMETER_M",
+    "SEVERITIES",
+    "W20_KNOTS",
+    "SHEAR_NONE",
+    "SHEAR_POWER",
+    "SHEAR_LOG",
+    "W_SPEED",
+    "W_FROM_HEADING",
+    "W_SHEAR_MODEL",
+    "W_SHEAR_REF_HEIGHT",
+    "W_SHEAR_ALPHA",
+    "W_SHEAR_Z0",
+    "W_GUST_AMPLITUDE",
+    "W_GUST_START_TIME",
+    "W_GUST_DURATION",
+    "W_GUST_DIR_X",
+    "W_GUST_DIR_Y",
+    "W_GUST_DIR_Z",
+    "W_TURB_ON",
+    "N_WIND_PARAMS",
+    "steady_wind_vector",
+    "shear_factor_power",
+    "shear_factor_log",
+    "dryden_parameters",
+    "dryden_series",
+    "gust_uvw_to_ground",
+    "one_minus_cosine_gust",
+    "pack_wind_params",
+    "wind_at",
+]
+
+FT = 0.3048  # m per ft
+KNOT = 1852.0 / 3600.0  # m/s per kt
+
+#: Power-law shear exponent for neutral stability over open terrain (1/7).
+ALPHA_DEFAULT = 1.0 / 7.0
+#: MIL-F-8785C log-law roughness length for Category C (terminal) phases: 0.15 ft, in m.
+Z0_TERMINAL_M = 0.15 * FT
+#: MIL-F-8785C log-law roughness length for all other flight phases: 2.0 ft, in m.
+Z0_OTHER_M = 2.0 * FT
+#: MIL-F-8785C reference height of the wind speed W20: 20 ft, in m.
+H_REF_MILSPEC_M = 20.0 * FT
+#: Standard meteorological anemometer height (WMO), m.
+H_REF_ANEMOMETER_M = 10.0
+
+#: Allowed turbulence severities, mildest first.
+SEVERITIES = ("light", "moderate", "severe")
+#: Wind speed at 20 ft for each severity (MIL-F-8785C), kt.
+W20_KNOTS = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
+
+# MIL-F-8785C Fig. 7 (probability of exceedance 1e-2 / 1e-3 / 1e-5): sigma in ft/s.
+_POE_ALTITUDE_FT = np.array([500.0, 1750.0, 3750.0, 7500.0, 15000.0, 25000.0])
+_POE_SIGMA_FPS = {
+    "light": np.array([6.6, 6.9, 7.4, 6.7, 4.6, 2.7]),
+    "moderate": np.array([8.6, 9.6, 10.6, 10.1, 8.0, 6.6]),
+    "severe": np.array([15.6, 17.6, 23.0, 23.6, 22.1, 20.0]),
+}
+_LOW_ALTITUDE_TOP_FT = 1000.0
+_HIGH_ALTITUDE_BASE_FT = 2000.0
+_HIGH_ALTITUDE_SCALE_FT = 1750.0
+_MIN_HEIGHT_FT = 10.0
+
+# Shear model codes stored in ``wind_params[W_SHEAR_MODEL]``.
+SHEAR_NONE = 0
+SHEAR_POWER = 1
+SHEAR_LOG = 2
+_SHEAR_CODES = {"none": SHEAR_NONE, "power": SHEAR_POWER, "log": SHEAR_LOG}
+
+# Layout of the flat ``wind_params`` array read by :func:`wind_at`.
+W_SPEED = 0  # reference wind speed at the shear reference height, m/s
+W_FROM_HEADING = 1  # direction the wind comes from, deg clockwise from +x (seen from above)
+W_SHEAR_MODEL = 2  # SHEAR_NONE (0), SHEAR_POWER (1) or SHEAR_LOG (2)
+W_SHEAR_REF_HEIGHT = 3  # height above ground at which W_SPEED applies, m
+W_SHEAR_ALPHA = 4  # power-law exponent, -
+W_SHEAR_Z0 = 5  # log-law roughness length, m
+W_GUST_AMPLITUDE = 6  # peak speed of the discrete gust, m/s
+W_GUST_START_TIME = 7  # simulation time at which the gust starts, s
+W_GUST_DURATION = 8  # total duration of the gust (rise + fall), s; 0 disables it
+W_GUST_DIR_X = 9  # unit vector of the gust velocity, ground frame
+W_GUST_DIR_Y = 10
+W_GUST_DIR_Z = 11
+W_TURB_ON = 12  # 1.0 adds the interpolated turbulence table, 0.0 ignores it
+N_WIND_PARAMS = 13
+
+
+# --------------------------------------------------------------------------- steady wind
+
+
+@numba.njit(cache=True)
+def _steady_components(speed, from_heading_deg):
+    """Ground-frame (x, z) components of a wind of ``speed`` coming from the heading."""
+    heading = math.radians(from_heading_deg)
+    return -speed * math.cos(heading), -speed * math.sin(heading)
+
+
+@numba.njit(cache=True)
+def steady_wind_vector(speed, from_heading_deg):
+    """Horizontal steady wind as a ground-frame velocity vector.
+
+    Parameters
+    ----------
+    speed : float
+        Wind speed, m/s.
+    from_heading_deg : float
+        Meteorological direction: where the wind comes *from*, in degrees clockwise from
+        the track ``+x`` as seen from above (toward ``+z``).  0 is a headwind (blowing
+        toward ``-x``), 180 a tailwind, 90 a wind from ``+z`` blowing toward ``-z``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (3,), the air velocity in the ground frame, m/s (``y`` component zero).
+
+    References
+    ----------
+    WMO, *Guide to Instruments and Methods of Observation* (WMO-No. 8): the wind
+    direction is the direction from which the wind blows.
+    """
+    wx, wz = _steady_components(speed, from_heading_deg)
+    return np.array([wx, 0.0, wz])
+
+
+# --------------------------------------------------------------------------------- shear
+
+
+@numba.njit(cache=True)
+def shear_factor_power(h_agl, h_ref, alpha=ALPHA_DEFAULT):
+    """Power-law wind profile factor ``(h / h_ref) ** alpha``.
+
+    Parameters
+    ----------
+    h_agl : float
+        Height above ground level, m.  At or below the ground the factor is 0.
+    h_ref : float
+        Reference height at which the wind is known, m (> 0).
+    alpha : float, optional
+        Shear exponent, -.  Default 1/7 (neutral stability, open terrain); typical range
+        0.10 (open water) to 0.40 (city centre).
+
+    Returns
+    -------
+    float
+        Ratio of the wind speed at ``h_agl`` to the wind speed at ``h_ref``.
+
+    References
+    ----------
+    Patel, M. R., *Wind and Solar Power Systems*, CRC Press, Table 4-3;
+    REFERENCE-DATA section 7.
+    """
+    if h_agl <= 0.0:
+        return 0.0
+    return (h_agl / h_ref) ** alpha
+
+
+@numba.njit(cache=True)
+def shear_factor_log(h_agl, h_ref, z0=Z0_TERMINAL_M):
+    """Logarithmic wind profile factor ``ln(h / z0) / ln(h_ref / z0)`` (MIL-F-8785C).
+
+    Parameters
+    ----------
+    h_agl : float
+        Height above ground level, m.  At or below ``z0`` the factor is 0.
+    h_ref : float
+        Reference height at which the wind is known, m (> ``z0``).  MIL-F-8785C uses
+        20 ft (``H_REF_MILSPEC_M`` = 6.096 m).
+    z0 : float, optional
+        Surface roughness length, m.  Default 0.15 ft = 0.0457 m (``Z0_TERMINAL_M``,
+        Category C terminal phases, the near-ground part of a descent); 2.0 ft = 0.610 m
+        (``Z0_OTHER_M``) for other phases.
+
+    Returns
+    -------
+    float
+        Ratio of the wind speed at ``h_agl`` to the wind speed at ``h_ref``.
+
+    Notes
+    -----
+    The log law describes the surface layer (up to roughly 300 m); far above ``h_ref``
+    it keeps growing slowly, so the reference height should be chosen near the heights
+    of interest.
+
+    References
+    ----------
+    MIL-F-8785C, sec. 3.7 (wind shear), ``u(h) = W20 ln(h/z0) / ln(20/z0)`` with h, z0
+    in ft; REFERENCE-DATA section 7.
+    """
+    if h_agl <= z0:
+        return 0.0
+    return math.log(h_agl / z0) / math.log(h_ref / z0)
+
+
+@numba.njit(cache=True)
+def _shear_factor(h_agl, model, h_ref, alpha, z0):
+    """Shear factor for a model code (SHEAR_NONE / SHEAR_POWER / SHEAR_LOG)."""
+    if model == SHEAR_POWER:
+        return shear_factor_power(h_agl, h_ref, alpha)
+    if model == SHEAR_LOG:
+        return shear_factor_log(h_agl, h_ref, z0)
+    return 1.0
+
+
+# ------------------------------------------------------------------ Dryden turbulence
+
+
+def _check_severity(severity):
+    """Normalised severity name, or ValueError naming the allowed values."""
+    key = severity.strip().lower() if isinstance(severity, str) else None
+    if key not in SEVERITIES:
+        raise ValueError(
+            f"unknown turbulence severity {severity!r}; allowed: {', '.join(SEVERITIES)}"
+        )
+    return key
+
+
+def _low_altitude_ft(h_ft, w20_fps):
+    """MIL-F-8785C low-altitude model (h < 1000 ft): sigmas in ft/s, lengths in ft."""
+    base = 0.177 + 0.000823 * h_ft
+    sigma_w = 0.1 * w20_fps
+    sigma_u = sigma_w / base**0.4
+    length_u = h_ft / base**1.2
+    return sigma_u, sigma_u, sigma_w, length_u, length_u, h_ft
+
+
+def _high_altitude_ft(h_ft, severity):
+    """MIL-F-8785C medium/high-altitude model (h > 2000 ft): isotropic, L = 1750 ft."""
+    sigma = float(np.interp(h_ft, _POE_ALTITUDE_FT, _POE_SIGMA_FPS[severity]))
+    length = _HIGH_ALTITUDE_SCALE_FT
+    return sigma, sigma, sigma, length, length, length
+
+
+def dryden_parameters(h_agl_m, severity, w20=None):
+    """Dryden turbulence intensities and scale lengths after MIL-F-8785C.
+
+    Parameters
+    ----------
+    h_agl_m : float
+        Height above ground level, m.  Heights below 10 ft (3.05 m) use the 10 ft values.
+    severity : {"light", "moderate", "severe"}
+        Turbulence severity.  It sets W20 (15, 30, 45 kt) for the low-altitude model and
+        the probability-of-exceedance curve (1e-2, 1e-3, 1e-5) above 2000 ft.
+    w20 : float, optional
+        Wind speed at 20 ft, m/s, overriding the severity's W20 in the low-altitude model.
+
+    Returns
+    -------
+    tuple of float
+        ``(sigma_u, sigma_v, sigma_w, L_u, L_v, L_w)``: RMS gust velocities in m/s and
+        scale lengths in m.
+
+    Raises
+    ------
+    ValueError
+        If ``severity`` is not one of ``SEVERITIES``.
+
+    Notes
+    -----
+    * below 1000 ft: ``L_u = L_v = h / (0.177 + 0.000823 h)**1.2``, ``L_w = h``,
+      ``sigma_w = 0.1 W20``, ``sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)**0.4``
+      (h in ft);
+    * above 2000 ft: ``L = 1750 ft``, ``sigma`` interpolated linearly in altitude in the
+      exceedance table (held constant outside 500-25000 ft);
+    * 1000-2000 ft: linear blend in altitude between the low-altitude values at 1000 ft
+      and the high-altitude values at h (as in JSBSim), continuous at both ends.
+
+    These lengths belong to the MIL-F-8785C spectra (coefficients ``2L`` for u, ``L`` for
+    v and w).  MIL-HDBK-1797 writes the same spectra with halved lengths.
+
+    References
+    ----------
+    MIL-F-8785C, sec. 3.7 and Figs. 7, 10, 11; MIL-HDBK-1797 (halved-length form);
+    REFERENCE-DATA section 6.
+    """
+    key = _check_severity(severity)
+    w20_mps = W20_KNOTS[key] * KNOT if w20 is None else float(w20)
+    h_ft = max(float(h_agl_m) / FT, _MIN_HEIGHT_FT)
+    if h_ft <= _LOW_ALTITUDE_TOP_FT:
+        values = _low_altitude_ft(h_ft, w20_mps / FT)
+    elif h_ft >= _HIGH_ALTITUDE_BASE_FT:
+        values = _high_altitude_ft(h_ft, key)
+    else:
+        weight = (h_ft - _LOW_ALTITUDE_TOP_FT) / (_HIGH_ALTITUDE_BASE_FT - _LOW_ALTITUDE_TOP_FT)
+        low = _low_altitude_ft(_LOW_ALTITUDE_TOP_FT, w20_mps / FT)
+        high = _high_altitude_ft(h_ft, key)
+        values = tuple((1.0 - weight) * a + weight * b for a, b in zip(low, high, strict=True))
+    return tuple(FT * value for value in values)
+
+
+def _filter_first_order(sigma, length, airspeed):
+    """State space (A, B, C) of H_u = sigma sqrt(2L/(pi V)) / (1 + (L/V) s).
+
+    B includes the factor sqrt(pi) that converts the MIL-F-8785C "unit" white noise
+    (one-sided PSD 1 per rad/s, autocorrelation pi delta) to unit-intensity noise.
+    """
+    tau = length / airspeed
+    a = np.array([[-1.0 / tau]])
+    b = np.array([[sigma * math.sqrt(2.0 / tau)]])
+    c = np.array([1.0])
+    return a, b, c
+
+
+def _filter_second_order(sigma, length, airspeed):
+    """State space (A, B, C) of H = sigma sqrt(L/(pi V)) (1 + sqrt3 (L/V) s)/(1 + (L/V) s)^2.
+
+    Controllable canonical form; the sqrt(pi) noise conversion is folded into C.
+    """
+    tau = length / airspeed
+    rate = 1.0 / tau
+    a = np.array([[0.0, 1.0], [-(rate**2), -2.0 * rate]])
+    b = np.array([[0.0], [1.0]])
+    gain = sigma * math.sqrt(tau) / tau**2
+    c = gain * np.array([1.0, math.sqrt(3.0) * tau])
+    return a, b, c
+
+
+def _discretize(a, b, dt):
+    """Exact discretisation of dx = A x dt + B dW (unit-intensity W) over ``dt``.
+
+    Returns the transition matrix ``expm(A dt)`` and the covariance of the integrated
+    noise ``int_0^dt expm(A s) B B^T expm(A^T s) ds`` (Van Loan, 1978).
+    """
+    m = a.shape[0]
+    block = np.zeros((2 * m, 2 * m))
+    block[:m, :m] = -a
+    block[:m, m:] = b @ b.T
+    block[m:, m:] = a.T
+    exp_block = expm(block * dt)
+    phi = exp_block[m:, m:].T
+    cov = phi @ exp_block[:m, m:]
+    return phi, 0.5 * (cov + cov.T)
+
+
+def _covariance_root(cov):
+    """A matrix S with S S^T = cov, for a symmetric positive semi-definite ``cov``."""
+    values, vectors = np.linalg.eigh(cov)
+    return vectors * np.sqrt(np.clip(values, 0.0, None))
+
+
+@numba.njit(cache=True)
+def _run_filter(phi, noise_root, out, x0, noise):
+    """Outputs ``out . x_k`` of ``x_{k+1} = phi x_k + noise_root noise_k`` from ``x0``."""
+    m = x0.shape[0]
+    n = noise.shape[0] + 1
+    y = np.empty(n)
+    x = x0.copy()
+    x_next = np.empty(m)
+    for k in range(n):
+        acc = 0.0
+        for i in range(m):
+            acc += out[i] * x[i]
+        y[k] = acc
+        if k == n - 1:
+            break
+        for i in range(m):
+            acc = 0.0
+            for j in range(m):
+                acc += phi[i, j] * x[j] + noise_root[i, j] * noise[k, j]
+            x_next[i] = acc
+        x[:] = x_next
+    return y
+
+
+def _sample_component(rng, n, dt, a, b, c):
+    """Stationary sampled output of the filter (A, B, C), n samples at spacing dt."""
+    phi, cov = _discretize(a, b, dt)
+    stationary = solve_continuous_lyapunov(a, -(b @ b.T))
+    m = a.shape[0]
+    x0 = _covariance_root(stationary) @ rng.standard_normal(m)
+    noise = rng.standard_normal((n - 1, m))
+    return _run_filter(phi, _covariance_root(cov), c, x0, noise)
+
+
+def dryden_series(rng, duration, dt, airspeed, params):
+    """Sampled Dryden gust velocities (MIL-F-8785C form, frozen field flown at ``airspeed``).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Source of the white noise.  The series is a deterministic function of its state.
+    duration : float
+        Length of the series, s (the last sample is at or just below ``duration``).
+    dt : float
+        Sample spacing, s.
+    airspeed : float
+        Mean airspeed V through the frozen turbulence field, m/s (> 0); it turns the
+        spatial scale lengths into time constants ``tau = L / V``.
+    params : sequence of 6 floats
+        ``(sigma_u, sigma_v, sigma_w, L_u, L_v, L_w)`` in m/s and m, e.g. from
+        :func:`dryden_parameters`.
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Shape (n,), sample times ``k dt`` from 0, s.
+    gusts : numpy.ndarray
+        Shape (n, 3), columns u (along the mean relative wind), v (lateral, to the right)
+        and w (vertical, positive down as in the specification), m/s.
+
+    Notes
+    -----
+    Each component is the output of its MIL-F-8785C shaping filter,
+
+    * ``H_u(s) = sigma_u sqrt(2 L_u / (pi V)) / (1 + (L_u/V) s)``,
+    * ``H_v(s) = sigma_v sqrt(L_v / (pi V)) (1 + sqrt(3) (L_v/V) s) / (1 + (L_v/V) s)**2``,
+      and ``H_w`` likewise with ``L_w``,
+
+    driven by white noise of one-sided PSD 1 per rad/s -- the normalisation under which
+    the output variance is ``sigma**2`` (a continuous white noise of unit intensity has
+    autocorrelation ``delta(t)``, so this one is ``pi delta(t)``).  The filters are
+    discretised exactly (Van Loan, 1978): the transition matrix ``expm(A dt)`` and the
+    covariance of the noise integrated over a step.  This accounts for the ``1/dt``
+    variance of sampled white noise, and the state starts from the stationary
+    distribution, so every sample has exactly the Dryden covariance and the series has
+    no start-up transient.  The one-sided spectra (per Hz) of the samples are the
+    aliased versions of ``S_u(f) = 4 sigma_u**2 (L_u/V) / (1 + (2 pi f L_u/V)**2)`` and
+    ``S_w(f) = 2 sigma_w**2 (L_w/V) (1 + 3 (2 pi f L_w/V)**2) / (1 + (2 pi f L_w/V)**2)**2``.
+
+    References
+    ----------
+    MIL-F-8785C, sec. 3.7 (Dryden form); Hoblit (1988); Van Loan, IEEE TAC 23(3),
+    1978; REFERENCE-DATA section 6.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError("rng must be a numpy.random.Generator")
+    if dt <= 0.0 or duration < 0.0 or airspeed <= 0.0:
+        raise ValueError("need dt > 0, duration >= 0 and airspeed > 0")
+    sigma_u, sigma_v, sigma_w, length_u, length_v, length_w = (float(p) for p in params)
+    n = int(math.floor(duration / dt + 1e-9)) + 1
+    filters = (
+        _filter_first_order(sigma_u, length_u, airspeed),
+        _filter_second_order(sigma_v, length_v, airspeed),
+        _filter_second_order(sigma_w, length_w, airspeed),
+    )
+    gusts = np.column_stack([_sample_component(rng, n, dt, *abc) for abc in filters])
+    return dt * np.arange(n), gusts
+
+
+def gust_uvw_to_ground(uvw, u_heading_deg):
+    """Rotate turbulence-axis gusts (u, v, w) into the ground frame.
+
+    Parameters
+    ----------
+    uvw : array_like
+        Shape (..., 3): u along the horizontal mean relative-wind direction, v to its
+        right, w positive down, m/s (as returned by :func:`dryden_series`).
+    u_heading_deg : float
+        Heading toward which the u axis points, degrees clockwise from ``+x`` seen from
+        above.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (..., 3), gust velocities in the ground frame (x track, y up, z right), m/s.
+
+    References
+    ----------
+    MIL-F-8785C, sec. 3.7 (turbulence axes aligned with the mean wind at low altitude).
+    """
+    heading = math.radians(u_heading_deg)
+    along = np.array([math.cos(heading), 0.0, math.sin(heading)])
+    right = np.array([-math.sin(heading), 0.0, math.cos(heading)])
+    down = np.array([0.0, -1.0, 0.0])
+    return np.asarray(uvw, dtype=float) @ np.vstack([along, right, down])
+
+
+# ------------------------------------------------------------------------ discrete gust
+
+
+@numba.njit(cache=True)
+def one_minus_cosine_gust(x, amplitude, length):
+    """Discrete "1 - cosine" gust ramp.
+
+    Parameters
+    ----------
+    x : float
+        Distance (or time) since the gust onset, m (or s).
+    amplitude : float
+        Gust amplitude v_m, m/s.
+    length : float
+        Build-up length d_m over which the gust reaches its amplitude, same unit as ``x``.
+        A non-positive length gives a step.
+
+    Returns
+    -------
+    float
+        0 for ``x < 0``, ``(v_m/2)(1 - cos(pi x / d_m))`` for ``0 <= x <= d_m`` and
+        ``v_m`` for ``x > d_m``, m/s.
+
+    References
+    ----------
+    MIL-F-8785C, sec. 3.7 (discrete gust model); MathWorks Aerospace Blockset,
+    "Discrete Wind Gust Model"; REFERENCE-DATA section 6.
+    """
+    if x < 0.0:
+        return 0.0
+    if x >= length:
+        return amplitude
+    return 0.5 * amplitude * (1.0 - math.cos(math.pi * x / length))
+
+
+@numba.njit(cache=True)
+def _gust_pulse(tau, amplitude, duration):
+    """Full 1-cosine pulse: rises to ``amplitude`` at duration/2, back to 0 at duration."""
+    if duration <= 0.0 or tau < 0.0 or tau > duration:
+        return 0.0
+    return one_minus_cosine_gust(min(tau, duration - tau), amplitude, 0.5 * duration)
+
+
+# ---------------------------------------------------------------- compiled evaluator
+
+
+def pack_wind_params(
+    *,
+    speed=0.0,
+    from_heading_deg=0.0,
+    shear_model="none",
+    shear_ref_height=None,
+    shear_alpha=ALPHA_DEFAULT,
+    shear_z0=Z0_TERMINAL_M,
+    gust_amplitude=0.0,
+    gust_start_time=0.0,
+    gust_duration=0.0,
+    gust_direction=(1.0, 0.0, 0.0),
+    turbulence=False,
+):
+    """Pack wind settings into the flat float64 array read by :func:`wind_at`.
+
+    Parameters
+    ----------
+    speed : float
+        Mean wind speed at ``shear_ref_height``, m/s (>= 0).
+    from_heading_deg : float
+        Direction the wind comes from, degrees clockwise from ``+x`` seen from above.
+    shear_model : {"none", "power", "log"} or {0, 1, 2}
+        Height profile of the mean wind.
+    shear_ref_height : float, optional
+        Height above ground at which ``speed`` applies, m.  Default: 6.096 m (20 ft,
+        MIL-F-8785C) for the log law, 10 m (anemometer height) otherwise.
+    shear_alpha : float
+        Power-law exponent, - (default 1/7).
+    shear_z0 : float
+        Log-law roughness length, m (default 0.15 ft = 0.0457 m).
+    gust_amplitude : float
+        Peak speed of the discrete gust, m/s.
+    gust_start_time : float
+        Simulation time at which the gust starts, s.
+    gust_duration : float
+        Total duration of the 1-cosine gust pulse, s; it peaks at half this time and
+        is zero afterwards.  0 disables the gust.
+    gust_direction : sequence of 3 floats
+        Ground-frame direction of the gust velocity; normalised here.
+    turbulence : bool
+        Whether :func:`wind_at` adds the interpolated turbulence table.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (N_WIND_PARAMS,), float64, laid out as the ``W_*`` index constants.
+
+    Raises
+    ------
+    ValueError
+        For an unknown shear model or non-physical values.
+    """
+    model = _shear_code(shear_model)
+    if shear_ref_height is None:
+        shear_ref_height = H_REF_MILSPEC_M if model == SHEAR_LOG else H_REF_ANEMOMETER_M
+    direction = np.asarray(gust_direction, dtype=float).reshape(3)
+    norm = float(np.linalg.norm(direction))
+    if speed < 0.0 or gust_duration < 0.0 or shear_alpha < 0.0:
+        raise ValueError("speed, gust_duration and shear_alpha must be non-negative")
+    if shear_z0 <= 0.0 or shear_ref_height <= shear_z0:
+        raise ValueError("need 0 < shear_z0 < shear_ref_height")
+    if norm == 0.0:
+        raise ValueError("gust_direction must be a non-zero vector")
+    params = np.zeros(N_WIND_PARAMS)
+    params[W_SPEED] = speed
+    params[W_FROM_HEADING] = from_heading_deg
+    params[W_SHEAR_MODEL] = model
+    params[W_SHEAR_REF_HEIGHT] = shear_ref_height
+    params[W_SHEAR_ALPHA] = shear_alpha
+    params[W_SHEAR_Z0] = shear_z0
+    params[W_GUST_AMPLITUDE] = gust_amplitude
+    params[W_GUST_START_TIME] = gust_start_time
+    params[W_GUST_DURATION] = gust_duration
+    params[W_GUST_DIR_X : W_GUST_DIR_Z + 1] = direction / norm
+    params[W_TURB_ON] = 1.0 if turbulence else 0.0
+    return params
+
+
+def _shear_code(shear_model):
+    """Integer shear-model code from a name or a code."""
+    if isinstance(shear_model, str) and shear_model.strip().lower() in _SHEAR_CODES:
+        return _SHEAR_CODES[shear_model.strip().lower()]
+    if not isinstance(shear_model, str) and shear_model in _SHEAR_CODES.values():
+        return int(shear_model)
+    raise ValueError(f"unknown shear model {shear_model!r}; allowed: {', '.join(_SHEAR_CODES)}")
+
+
+@numba.njit(cache=True)
+def _interpolate_table(t, t0, dt, table):
+    """Row of ``table`` (sampled at t0 + k dt) linearly interpolated at ``t``, ends held."""
+    last = table.shape[0] - 1
+    s = 0.0 if last == 0 else (t - t0) / dt
+    if s <= 0.0:
+        return table[0, 0], table[0, 1], table[0, 2]
+    if s >= last:
+        return table[last, 0], table[last, 1], table[last, 2]
+    i = int(s)
+    f = s - i
+    g = 1.0 - f
+    return (
+        g * table[i, 0] + f * table[i + 1, 0],
+        g * table[i, 1] + f * table[i + 1, 1],
+        g * table[i, 2] + f * table[i + 1, 2],
+    )
+
+
+@numba.njit(cache=True)
+def wind_at(t, height_agl, wind_params, turb_t0, turb_dt, turb_table):
+    """Ground-frame wind velocity at time ``t`` and height ``height_agl``.
+
+    Sum of the sheared steady wind, the discrete 1-cosine gust pulse and, when
+    ``wind_params[W_TURB_ON]`` is non-zero, the turbulence table interpolated in time.
+
+    Parameters
+    ----------
+    t : float
+        Simulation time, s.
+    height_agl : float
+        Height above ground level, m (used by the shear profile).
+    wind_params : numpy.ndarray
+        Flat float64 array from :func:`pack_wind_params` (layout: ``W_*`` constants).
+    turb_t0 : float
+        Time of the first turbulence sample, s.
+    turb_dt : float
+        Turbulence sample spacing, s (> 0 unless the table has a single row).
+    turb_table : numpy.ndarray
+        Shape (n, 3), ground-frame gust velocities at ``turb_t0 + k turb_dt``, m/s; held
+        at the end values outside the table.  Pass ``np.zeros((1, 3))`` when off.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (3,), wind (air) velocity in the ground frame, m/s.
+
+    References
+    ----------
+    MIL-F-8785C, sec. 3.7 (mean wind, shear, turbulence and discrete gust combined by
+    superposition); FAR/CS 25.341 for the full 1-cosine pulse shape.
+    """
+    p = wind_params
+    wx, wz = _steady_components(p[W_SPEED], p[W_FROM_HEADING])
+    factor = _shear_factor(
+        height_agl, int(p[W_SHEAR_MODEL]), p[W_SHEAR_REF_HEIGHT], p[W_SHEAR_ALPHA], p[W_SHEAR_Z0]
+    )
+    gust = _gust_pulse(t - p[W_GUST_START_TIME], p[W_GUST_AMPLITUDE], p[W_GUST_DURATION])
+    out = np.empty(3)
+    out[0] = factor * wx + gust * p[W_GUST_DIR_X]
+    out[1] = gust * p[W_GUST_DIR_Y]
+    out[2] = factor * wz + gust * p[W_GUST_DIR_Z]
+    if p[W_TURB_ON] != 0.0:
+        tx, ty, tz = _interpolate_table(t, turb_t0, turb_dt, turb_table)
+        out[0] += tx
+        out[1] += ty
+        out[2] += tz
+    return out

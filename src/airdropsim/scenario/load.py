@@ -1,0 +1,183 @@
+"""Load scenarios from TOML, apply ``--set`` overrides, and report bad input in one line.
+
+Every error is a :class:`ScenarioError` whose message names the field and the rule;
+the CLI prints it and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from airdropsim.scenario.schema import Scenario
+
+__all__ = [
+    "ScenarioError",
+    "apply_overrides",
+    "example_toml",
+    "load_scenario",
+    "parse_override",
+    "reference_scenario",
+]
+
+
+class ScenarioError(ValueError):
+    """Invalid scenario input; the message is one line naming the field and the rule."""
+
+
+def _format_validation_error(err: ValidationError) -> str:
+    first = err.errors()[0]
+    loc = ".".join(str(p) for p in first["loc"] if not isinstance(p, int)) or "scenario"
+    index = [p for p in first["loc"] if isinstance(p, int)]
+    if index:
+        loc += f"[{index[0]}]"
+    kind = first["type"]
+    msg = first["msg"]
+    if kind == "extra_forbidden":
+        msg = "unknown key (not in the schema; see 'airdropsim example')"
+    elif kind == "finite_number":
+        msg = "must be a finite number (NaN and inf are not allowed)"
+    msg = msg.removeprefix("Value error, ")
+    more = len(err.errors()) - 1
+    suffix = f" (and {more} more error{'s' if more > 1 else ''})" if more else ""
+    return f"{loc}: {msg}{suffix}"
+
+
+def _check_finite(data: Any, path: str = "") -> None:
+    """Reject NaN/inf anywhere (TOML allows ``nan`` and ``inf`` literals)."""
+    if isinstance(data, dict):
+        for k, v in data.items():
+            _check_finite(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(data, list | tuple):
+        for i, v in enumerate(data):
+            _check_finite(v, f"{path}[{i}]")
+    elif isinstance(data, float) and not math.isfinite(data):
+        raise ScenarioError(f"{path}: must be a finite number (NaN and inf are not allowed)")
+
+
+def validate(data: dict[str, Any]) -> Scenario:
+    """Validate a nested dict; raise :class:`ScenarioError` with a one-line message."""
+    _check_finite(data)
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        raise ScenarioError(_format_validation_error(err)) from None
+
+
+def parse_override(item: str) -> tuple[list[str], Any]:
+    """Split ``dotted.key=value``; the value is read as a TOML value, else as a string."""
+    if "=" not in item:
+        raise ScenarioError(f"--set {item!r}: expected dotted.key=value")
+    key, raw = item.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise ScenarioError(f"--set {item!r}: empty key")
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key.split("."), value
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """Return a copy of ``data`` with each ``dotted.key=value`` override applied."""
+    import copy
+
+    out = copy.deepcopy(data)
+    for item in overrides:
+        parts, value = parse_override(item)
+        node = out
+        for i, part in enumerate(parts[:-1]):
+            nxt = node.get(part)
+            if nxt is None:
+                nxt = node[part] = {}
+            if not isinstance(nxt, dict):
+                raise ScenarioError(
+                    f"--set {item!r}: {'.'.join(parts[: i + 1])} is a value, not a table"
+                )
+            node = nxt
+        node[parts[-1]] = value
+    return out
+
+
+def reference_scenario(overrides: list[str] | None = None) -> Scenario:
+    """The embedded reference scenario (MODEL.md section 7), with overrides."""
+    data = Scenario().to_dict()
+    return validate(apply_overrides(data, overrides or []))
+
+
+def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None) -> Scenario:
+    """Load a scenario TOML file (or the reference when ``path`` is None).
+
+    A file gives only what differs from the reference: missing keys take the
+    reference values.
+    """
+    if path is None:
+        return reference_scenario(overrides)
+    p = Path(path)
+    if not p.exists():
+        raise ScenarioError(f"{p}: scenario file not found")
+    if p.is_dir():
+        raise ScenarioError(f"{p}: is a directory, expected a TOML file")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ScenarioError(f"{p}: cannot read ({err.__class__.__name__})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{p}: malformed TOML: {str(err).splitlines()[0]}") from None
+    return validate(apply_overrides(data, overrides or []))
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def _emit(model: BaseModel, table: str, lines: list[str]) -> None:
+    cls = type(model)
+    doc = (cls.__doc__ or "").strip().splitlines()
+    if table:
+        lines.append("")
+        for d in doc:
+            lines.append(f"# {d.strip()}".rstrip())
+        lines.append(f"[{table}]")
+    subtables = []
+    for name, field in cls.model_fields.items():
+        value = getattr(model, name)
+        if isinstance(value, BaseModel):
+            subtables.append((name, value))
+            continue
+        extra = field.json_schema_extra or {}
+        unit = extra.get("unit", "-") if isinstance(extra, dict) else "-"
+        lines.append(f"{name} = {_toml_value(value)}  # [{unit}] {field.description}")
+    for name, value in subtables:
+        _emit(value, f"{table}.{name}" if table else name, lines)
+
+
+def example_toml(scenario: Scenario | None = None) -> str:
+    """The scenario as commented TOML: each key with its unit, meaning and source."""
+    scenario = scenario or Scenario()
+    lines = [
+        "# airdropsim reference scenario (MODEL.md section 7; sources in each comment).",
+        "# A 5.6 kg tube-launched folding-wing UAV, 0.9 m x 0.12 m, under a 1.0 m canopy,",
+        "# ejected at 40 m/s along track and 10 m/s downward from 500 m above ground.",
+        "# System mass ~5.76 kg: the 1.2 m and 0.6 m canopies then descend at ~10 and",
+        "# ~20 m/s, the edges of the paper's release window (MODEL.md section 7).",
+        "# Units in brackets; a file needs only the keys that differ from these.",
+    ]
+    _emit(scenario, "", lines)
+    return "\n".join(lines) + "\n"
