@@ -31,7 +31,7 @@ from airdropsim.physics.canopy import steady_descent_rate
 from airdropsim.results.trajectory import Trajectory
 from airdropsim.scenario.schema import Scenario
 
-#: Speed above which a state is declared blown up, m/s.
+#: A state magnitude above RUNAWAY_SPEED * 1e3 is declared a blow-up.
 RUNAWAY_SPEED = 2000.0
 
 
@@ -45,8 +45,6 @@ class RawSolution:
 
     t: np.ndarray
     y: np.ndarray  # (n, state)
-    t_steps: np.ndarray  # solver's own step times
-    y_steps: np.ndarray
     nfev: int
     status: str  # "ground", "t_end"
     wall_time: float
@@ -88,19 +86,18 @@ def integrate(
     fun = _rhs_closure(m, p, wp, turb)
     ig = scenario.integrator
 
-    def ground(t, y):
-        return uav_height(m, y, p)
+    if m.uav_height_index is not None:
+        h_index = m.uav_height_index
+
+        def ground(t, y):
+            return y[h_index]
+    else:
+
+        def ground(t, y):
+            return uav_height(m, y, p)
 
     ground.terminal = True
     ground.direction = -1
-
-    def runaway(t, y):
-        if not np.all(np.isfinite(y)):
-            return -1.0
-        return RUNAWAY_SPEED - float(np.max(np.abs(y)))
-
-    runaway.terminal = True
-    runaway.direction = -1
 
     t_end = t0 + ig.t_end
     n_out = int(math.floor((t_end - t0) / ig.output_dt + 1e-9)) + 1
@@ -115,28 +112,25 @@ def integrate(
             rtol=ig.rtol,
             atol=ig.atol,
             max_step=ig.max_step,
-            t_eval=None,
-            dense_output=True,
-            events=(ground, runaway),
+            t_eval=t_eval,
+            events=ground,
         )
     wall = time.perf_counter() - start
+    t_out, y_out = sol.t, sol.y.T
+    if len(sol.t_events[0]):
+        t_out = np.append(t_out, sol.t_events[0][0])
+        y_out = np.vstack([y_out, sol.y_events[0][0]])
     if sol.status == -1:
-        raise SimulationError(f"integration failed at t = {sol.t[-1]:.4g} s: {sol.message}")
-    if len(sol.t_events[1]):
         raise SimulationError(
-            f"integration blew up at t = {sol.t_events[1][0]:.4g} s "
-            f"(a state exceeded {RUNAWAY_SPEED:g} or became non-finite)"
+            f"integration failed at t = {t_out[-1] if len(t_out) else t0:.4g} s: {sol.message}"
         )
-    if not np.all(np.isfinite(sol.y)):
-        raise SimulationError("integration produced a non-finite state")
-    t_stop = sol.t[-1]
-    t_out = t_eval[t_eval < t_stop - 1e-12]
-    if len(t_out) == 0 or t_out[-1] < t_stop:
-        t_out = np.append(t_out, t_stop)
-    y_out = sol.sol(t_out).T
-    y_out[-1] = sol.y[:, -1]
+    if not np.all(np.isfinite(y_out)):
+        bad = int(np.argmax(~np.all(np.isfinite(y_out), axis=1)))
+        raise SimulationError(f"integration produced a non-finite state at t = {t_out[bad]:.4g} s")
+    if np.max(np.abs(y_out)) > RUNAWAY_SPEED * 1e3:
+        raise SimulationError("integration blew up (a state exceeded 2e6)")
     status = "ground" if len(sol.t_events[0]) else "t_end"
-    return RawSolution(t_out, y_out, sol.t, sol.y.T, int(sol.nfev), status, wall)
+    return RawSolution(t_out, y_out, int(sol.nfev), status, wall)
 
 
 def _riser_forces(m: Model, t, y, p, wp, turb) -> np.ndarray:
@@ -185,15 +179,11 @@ def simulate(scenario: Scenario, model: str = "multibody") -> Trajectory:
     wp = wind_params(scenario)
     raw = integrate(scenario, m, params=p, turbulence=turb)
     cols = output_columns(m, scenario, raw.t, raw.y, p)
-    t_dense = np.union1d(raw.t, raw.t_steps)
-    y_dense = np.vstack([raw.y, raw.y_steps])[np.argsort(np.concatenate([raw.t, raw.t_steps]))]
-    _, unique = np.unique(np.sort(np.concatenate([raw.t, raw.t_steps])), return_index=True)
-    y_dense = y_dense[unique]
-    riser = _riser_forces(m, t_dense, y_dense, p, wp, turb)
-    cols["riser_force"] = np.interp(raw.t, t_dense, riser)
-    summary = _summary(
-        m, scenario, cols, raw, p, float(riser.max()), float(t_dense[riser.argmax()])
-    )
+    # riser force on the output grid (the opening peak of an inflated start is at t0)
+    riser = _riser_forces(m, raw.t, raw.y, p, wp, turb)
+    cols["riser_force"] = riser
+    k = int(riser.argmax())
+    summary = _summary(m, scenario, cols, raw, p, float(riser[k]), float(raw.t[k]))
     return Trajectory(m.name, cols, summary)
 
 
@@ -269,7 +259,6 @@ def _summary(m, scenario, cols, raw, p, peak_riser, t_peak) -> dict:
         "steady_descent_rate": steady,
         "analytic_descent_rate_at_end": analytic,
         "rhs_evaluations": raw.nfev,
-        "solver_steps": len(raw.t_steps) - 1,
         "wall_time_s": raw.wall_time,
     }
 

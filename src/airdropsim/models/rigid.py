@@ -77,19 +77,17 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
         int(p[L.P_CH_STABILITY]),
         p[L.P_CH_TRIM],
         p[L.P_CH_CM0],
-        False,
-        zeros6,
-        zeros6,
-        zeros6,
-        zeros6,
-        zeros6,
-        0.0,
-        zeros6,
-        zeros6,
-        zeros6,
-        zeros6,
-        zeros6,
-        zeros6,
+        False,  # a rigid canopy has no modes
+        zeros6,  # q_modal
+        zeros6,  # qd_modal
+        zeros6,  # direction
+        zeros6,  # participation
+        zeros6,  # eta
+        0.0,  # eta_asym
+        zeros6,  # cd_i
+        zeros6,  # cdr_i
+        zeros6,  # cl_i
+        zeros6,  # cm_i
         f_c,
         t_c,
         f_modal,

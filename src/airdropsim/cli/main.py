@@ -1,0 +1,129 @@
+"""The ``airdropsim`` command line (typer)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from airdropsim.cli.common import (
+    OutOpt,
+    ScenarioArg,
+    SetOpt,
+    console,
+    guarded,
+    note,
+    scenario_from,
+)
+from airdropsim.integrate.solve import simulate as run_simulation
+from airdropsim.models.system import MODEL_NAMES, get_model
+from airdropsim.report.outputs import write_simulation
+from airdropsim.scenario.load import example_toml
+
+app = typer.Typer(
+    name="airdropsim",
+    help="Trajectory simulation of parachute airdrops of tube-launched UAVs.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+ModelOpt = Annotated[str, typer.Option("--model", help=f"model fidelity: {', '.join(MODEL_NAMES)}")]
+
+_COMPILE_NOTE = (
+    "running (the first run compiles the numba kernels, ~20-40 s; later runs reuse them)"
+)
+
+
+@app.command()
+@guarded
+def example(scenario: ScenarioArg = None, set_: SetOpt = None) -> None:
+    """Print the full (reference) scenario as commented TOML."""
+    s = scenario_from(scenario, set_)
+    typer.echo(example_toml(s), nl=False)
+
+
+@app.command()
+@guarded
+def simulate(
+    scenario: ScenarioArg = None,
+    model: ModelOpt = "multibody",
+    out: OutOpt = Path("airdropsim-out"),
+    set_: SetOpt = None,
+) -> None:
+    """Simulate the descent and write trajectory.csv, summary.json and trajectory.png."""
+    get_model(model)
+    s = scenario_from(scenario, set_)
+    note(_COMPILE_NOTE)
+    traj = run_simulation(s, model)
+    paths = write_simulation(traj, out)
+    sm = traj.summary
+    end = sm["end_state"]
+    console.print(
+        f"{model}: stopped by {sm['stop']} at t = {end['t']:.2f} s, x = {end['x']:.1f} m, "
+        f"z = {end['z']:.1f} m; steady descent {sm['steady_descent_rate']:.2f} m/s; "
+        f"peak riser force {sm['peak_riser_force']:.0f} N"
+    )
+    for p in paths.values():
+        console.print(f"  wrote {p}")
+
+
+@app.command()
+@guarded
+def demo(
+    out: Annotated[
+        Path | None, typer.Option("--out", help="also write each model's outputs here")
+    ] = None,
+    set_: SetOpt = None,
+) -> None:
+    """Run the reference case (40 m/s, D = 1.0 m) with all three models and compare."""
+    s = scenario_from(None, set_)
+    note(_COMPILE_NOTE)
+    table = Table(
+        title=(
+            f"airdropsim demo: {s.deployment.horizontal_speed:g} m/s, "
+            f"D = {s.parachute.diameter:g} m, from {s.deployment.altitude:g} m"
+        )
+    )
+    table.add_column("model", no_wrap=True)
+    for col in (
+        "landing t [s]",
+        "range x [m]",
+        "pitch@5s [deg]",
+        "descent [m/s]",
+        "analytic [m/s]",
+        "peak riser [N]",
+        "RHS calls",
+    ):
+        table.add_column(col, justify="right")
+    for name in MODEL_NAMES:
+        traj = run_simulation(s, name)
+        sm = traj.summary
+        t = traj["t"]
+        i5 = min(int((t < 5.0).sum()), len(t) - 1)
+        table.add_row(
+            name,
+            f"{sm['end_state']['t']:.2f}",
+            f"{sm['end_state']['x']:.1f}",
+            f"{traj['pitch'][i5]:.1f}",
+            f"{sm['steady_descent_rate']:.2f}",
+            f"{sm['analytic_descent_rate_at_end']:.2f}",
+            f"{sm['peak_riser_force']:.0f}",
+            str(sm["rhs_evaluations"]),
+        )
+        if out is not None:
+            write_simulation(traj, out / name)
+    console.print(table)
+    if out is not None:
+        console.print(f"wrote outputs under {out}/")
+
+
+def run() -> None:
+    """Console-script entry point."""
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    run()

@@ -1,0 +1,90 @@
+"""The ``airdropsim`` console script, run as a real subprocess.
+
+Bad input must give exit status 2 and exactly one line on stderr, with no traceback;
+a normal run must write its files.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+CLI = [sys.executable, "-m", "airdropsim.cli.main"]
+
+
+def run(*args, cwd=None):
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+def assert_one_line_error(proc, fragment):
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert fragment in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["simulate", "does-not-exist.toml"], "not found"),
+        (["simulate", "--set", "uav.mass=-2"], "uav.mass"),
+        (["simulate", "--set", "parachute.diameter=0"], "parachute.diameter"),
+        (["simulate", "--set", "uav.inertia=[1.0,0.1,0.1]"], "triangle inequality"),
+        (["simulate", "--set", "uav.colour=1"], "unknown key"),
+        (["simulate", "--set", "deployment.altitude=nan"], "finite"),
+        (["simulate", "--set", 'uav.mass="x"'], "valid number"),
+        (["simulate", "--model", "ballistic"], "unknown model"),
+        (["example", "--set", "parachute.mass=-1"], "parachute.mass"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, fragment):
+    assert_one_line_error(run(*args), fragment)
+
+
+def test_malformed_and_wrong_type_toml(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[uav]\nmass = = 3\n")
+    assert_one_line_error(run("simulate", str(bad)), "malformed TOML")
+    wrong = tmp_path / "wrong.toml"
+    wrong.write_text('[parachute]\ndiameter = "big"\n')
+    assert_one_line_error(run("simulate", str(wrong)), "parachute.diameter")
+
+
+def test_example_prints_loadable_commented_toml(tmp_path):
+    proc = run("example")
+    assert proc.returncode == 0
+    assert "# [kg]" in proc.stdout
+    f = tmp_path / "ref.toml"
+    f.write_text(proc.stdout)
+    assert run("example", str(f)).stdout == proc.stdout
+
+
+@pytest.mark.slow
+def test_simulate_writes_csv_summary_and_plot(tmp_path):
+    out = tmp_path / "run"
+    proc = run(
+        "simulate", "--model", "pointmass", "--out", str(out), "--set", "deployment.altitude=150"
+    )
+    assert proc.returncode == 0, proc.stderr
+    with (out / "trajectory.csv").open() as fh:
+        header = next(csv.reader(fh))
+    for col in ["t", "x", "y", "z", "vx", "vy", "vz", "descent_rate", "pitch", "roll", "yaw"]:
+        assert col in header
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["model"] == "pointmass"
+    assert summary["scenario"]["deployment"]["altitude"] == 150
+    assert summary["stop"] == "ground"
+    assert (out / "trajectory.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.slow
+def test_demo_prints_the_three_models():
+    proc = run("demo", "--set", "deployment.altitude=120")
+    assert proc.returncode == 0, proc.stderr
+    for name in ("multibody", "rigid", "pointmass"):
+        assert name in proc.stdout
