@@ -88,3 +88,19 @@ def test_demo_prints_the_three_models():
     assert proc.returncode == 0, proc.stderr
     for name in ("multibody", "rigid", "pointmass"):
         assert name in proc.stdout
+
+
+def test_numerical_failure_exits_3_with_a_clear_message(tmp_path):
+    proc = run(
+        "simulate",
+        "--model",
+        "pointmass",
+        "--out",
+        str(tmp_path / "x"),
+        "--set",
+        "integrator.max_rhs_evaluations=100",
+    )
+    assert proc.returncode == 3, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "numerical failure" in proc.stderr and "step limit" in proc.stderr
+    assert not (tmp_path / "x" / "trajectory.csv").exists()

@@ -50,16 +50,32 @@ class RawSolution:
     wall_time: float
 
 
-def _rhs_closure(model: Model, p, wp, turb):
+class _StepLimit(Exception):
+    """Raised inside the RHS when the evaluation budget is spent."""
+
+
+def _rhs_closure(model: Model, p, wp, turb, max_calls: int | None = None):
     t0, dt, table = turb
     rhs = model.rhs
+    if max_calls is None:
 
-    def fun(t, y):
+        def fun(t, y):
+            d = np.empty_like(y)
+            rhs(t, y, p, wp, t0, dt, table, d)
+            return d
+
+        return fun
+    calls = [0]
+
+    def counted(t, y):
+        calls[0] += 1
+        if calls[0] > max_calls:
+            raise _StepLimit(t)
         d = np.empty_like(y)
         rhs(t, y, p, wp, t0, dt, table, d)
         return d
 
-    return fun
+    return counted
 
 
 def integrate(
@@ -83,8 +99,8 @@ def integrate(
     wp = wind_params(scenario)
     turb = no_turbulence() if turbulence is None else turbulence
     y_init = m.initial_state(scenario, p) if y0 is None else np.asarray(y0, dtype=float)
-    fun = _rhs_closure(m, p, wp, turb)
     ig = scenario.integrator
+    fun = _rhs_closure(m, p, wp, turb, ig.max_rhs_evaluations)
 
     if m.uav_height_index is not None:
         h_index = m.uav_height_index
@@ -103,18 +119,26 @@ def integrate(
     n_out = int(math.floor((t_end - t0) / ig.output_dt + 1e-9)) + 1
     t_eval = t0 + ig.output_dt * np.arange(n_out)
     start = time.perf_counter()
-    with np.errstate(all="ignore"):
-        sol = solve_ivp(
-            fun,
-            (t0, t_end),
-            y_init,
-            method=ig.method,
-            rtol=ig.rtol,
-            atol=ig.atol,
-            max_step=ig.max_step,
-            t_eval=t_eval,
-            events=ground,
-        )
+    try:
+        with np.errstate(all="ignore"):
+            sol = solve_ivp(
+                fun,
+                (t0, t_end),
+                y_init,
+                method=ig.method,
+                rtol=ig.rtol,
+                atol=ig.atol,
+                max_step=ig.max_step,
+                t_eval=t_eval,
+                events=ground,
+            )
+    except _StepLimit as stop:
+        raise SimulationError(
+            f"step limit: {ig.max_rhs_evaluations} right-hand-side evaluations spent by "
+            f"t = {stop.args[0]:.4g} s (the system is too stiff or chaotic for "
+            f"{ig.method} at rtol {ig.rtol:g}; raise integrator.max_rhs_evaluations or "
+            "change the method)"
+        ) from None
     wall = time.perf_counter() - start
     t_out, y_out = sol.t, sol.y.T
     if len(sol.t_events[0]):

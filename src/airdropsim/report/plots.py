@@ -255,23 +255,35 @@ def _time_axis(ax: Axes, t0: float, t1: float, t_break: float) -> None:
 
     ax.set_xscale("function", functions=(forward, inverse))
     ax.set_xlim(t0, t1)
-    early_ticks = MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]).tick_values(t0, t_break)
-    tail_ticks = MaxNLocator(nbins=3, steps=[1, 2, 2.5, 5, 10]).tick_values(t_break, t1)
+    early_ticks = MaxNLocator(nbins=6, steps=[1, 2, 5, 10]).tick_values(t0, t_break)
+    tail_ticks = MaxNLocator(nbins=4, steps=[1, 2, 5, 10]).tick_values(t_break, t1)
     tail_step = tail_ticks[1] - tail_ticks[0] if tail_ticks.size > 1 else tail
     early_ticks = early_ticks[(early_ticks >= t0) & (early_ticks <= t_break + 1e-9)]
     tail_ticks = tail_ticks[(tail_ticks > t_break + 0.4 * tail_step) & (tail_ticks <= t1)]
     ax.set_xticks(np.concatenate([early_ticks, tail_ticks]))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
     ax.axvspan(t_break, t1, color="0.93", zorder=0, linewidth=0)
     ax.set_xlabel(f"{label}; compressed after {t_break:g} s (grey)")
 
 
+def _angle_axis(ax: Axes, lo: float, hi: float) -> None:
+    """Padded y limits over [lo, hi] deg with ticks on round angles for wide ranges."""
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return
+    span = hi - lo
+    if span > 45.0:
+        step = 15.0 if span <= 120.0 else (30.0 if span <= 240.0 else 90.0)
+        ax.set_yticks(np.arange(math.floor(lo / step) * step, hi + 0.5 * step, step))
+    _pad_limits(ax, lo, hi, "y", 0.06)
+
+
 def _zoom_end(times: np.ndarray, markers) -> float:
     """End of the early-descent window: ZOOM_WINDOW, stretched to the last marker."""
-    end = times[0] + ZOOM_WINDOW
+    span = ZOOM_WINDOW
     in_run = [t for _n, t, _c in markers if _in_range(t, times)]
     if in_run:
-        end = max(end, max(in_run) + 1.0)
-    return float(min(end, times[-1]))
+        span = max(span, float(math.ceil(max(in_run) - times[0] + 1.0)))
+    return float(min(times[0] + span, times[-1]))
 
 
 # --------------------------------------------------------------------------- panels
@@ -381,11 +393,7 @@ def _panel_attitude(ax: Axes, traj: Trajectory, markers) -> None:
             ax.plot(t, values, color=color, linewidth=1.5, label=_series_label(label, values))
     _draw_time_markers(ax, markers, t)
     if plotted:
-        lo, hi = _finite_range(*plotted)
-        if math.isfinite(lo) and hi - lo > 60.0:
-            step = 30.0 if hi - lo <= 240.0 else 90.0
-            ax.set_yticks(np.arange(math.floor(lo / step) * step, hi + step, step))
-        _pad_limits(ax, lo, hi, "y", 0.06)
+        _angle_axis(ax, *_finite_range(*plotted))
     ax.set_ylabel("angle (deg)")
     ax.set_title("Attitude (pitch -90 deg: nose straight down)")
     ax.legend(loc="center right", fontsize=8)
@@ -594,6 +602,7 @@ def plot_model_comparison(trajs: Mapping[str, Trajectory], path: str | Path) -> 
     zoom_x: list[np.ndarray] = []
     zoom_y: list[np.ndarray] = []
     all_y: list[np.ndarray] = []
+    pitches: list[np.ndarray] = []
 
     handles = []
     for (label, traj), (style, color) in zip(trajs.items(), _model_styles(trajs), strict=True):
@@ -621,6 +630,7 @@ def plot_model_comparison(trajs: Mapping[str, Trajectory], path: str | Path) -> 
             ax_rate.plot(t, _col(traj, "descent_rate"), **kw)
         if _has(traj, "pitch"):
             ax_pitch.plot(t, _col(traj, "pitch"), **kw)
+            pitches.append(_col(traj, "pitch"))
 
         extra = []
         v = _summary_number(traj.summary or {}, "steady_descent_rate")
@@ -648,16 +658,21 @@ def plot_model_comparison(trajs: Mapping[str, Trajectory], path: str | Path) -> 
     ax_rate.set_title("Descent rate")
     ax_pitch.set_ylabel(_label("pitch", "pitch"))
     ax_pitch.set_title("Pitch (-90 deg: nose straight down)")
+    if pitches:
+        _angle_axis(ax_pitch, *_finite_range(*pitches))
     for ax in (ax_rate, ax_pitch):
         _time_axis(ax, t0, t1, t_zoom)
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
 
     fig.suptitle(f"Model comparison: {', '.join(trajs)}", fontsize=12)
+    # columns that fit the figure width: ~5 pt a character at 9 pt, plus the handle
+    longest = max(len(h.get_label()) for h in handles)
+    fit = int(COMPARISON_FIGSIZE[0] * 72.0 // (5.2 * longest + 60.0))
     fig.legend(
         handles=handles,
         loc="outside lower center",
-        ncols=min(len(handles), 3),
+        ncols=max(1, min(len(handles), 3, fit)),
         fontsize=9,
     )
     return _save(fig, out)

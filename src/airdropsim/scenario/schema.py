@@ -345,6 +345,13 @@ class Integrator(_Model):
     t_end: float = _f(60.0, "s", "end time (ground contact stops earlier)", gt=0, le=1e5)
     output_dt: float = _f(0.05, "s", "spacing of the output rows", gt=0, le=10)
     max_step: float = _f(1.0, "s", "largest step", gt=0, le=100)
+    max_rhs_evaluations: int = _f(
+        2_000_000,
+        "-",
+        "right-hand-side evaluations after which the run is stopped as a numerical failure",
+        ge=100,
+        le=1_000_000_000,
+    )
 
 
 class StabilizationSpec(_Model):
