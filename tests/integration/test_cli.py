@@ -104,3 +104,25 @@ def test_numerical_failure_exits_3_with_a_clear_message(tmp_path):
     assert "Traceback" not in proc.stderr
     assert "numerical failure" in proc.stderr and "step limit" in proc.stderr
     assert not (tmp_path / "x" / "trajectory.csv").exists()
+
+
+@pytest.mark.slow
+def test_release_prints_state_or_exits_1_with_the_failed_criterion(tmp_path):
+    ok = run("release", "--out", str(tmp_path / "a"), "--set", "deployment.altitude=150")
+    assert ok.returncode == 0, ok.stderr
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    rel = summary["descent_analysis"]["release"]
+    assert abs(rel["pitch_deviation"]) < 5.0 and rel["vx"] < 3.0
+    assert 10.0 <= rel["descent_rate"] <= 20.0
+    # a 1.2 m canopy descends just under 10 m/s near the ground: the window is missed
+    bad = run(
+        "release",
+        "--out",
+        str(tmp_path / "b"),
+        "--set",
+        "parachute.diameter=1.2",
+        "--set",
+        "deployment.altitude=150",
+    )
+    assert bad.returncode == 1
+    assert "descent_rate_min" in bad.stdout

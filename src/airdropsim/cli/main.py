@@ -17,6 +17,7 @@ from airdropsim.cli.common import (
     note,
     scenario_from,
 )
+from airdropsim.analysis.descent import analyse_descent
 from airdropsim.integrate.solve import simulate as run_simulation
 from airdropsim.models.system import MODEL_NAMES, get_model
 from airdropsim.report.outputs import write_simulation
@@ -89,12 +90,12 @@ def demo(
     )
     table.add_column("model", no_wrap=True)
     for col in (
-        "landing t [s]",
-        "range x [m]",
-        "pitch@5s [deg]",
-        "descent [m/s]",
-        "analytic [m/s]",
-        "peak riser [N]",
+        "landing t (s)",
+        "range x (m)",
+        "pitch@5s (deg)",
+        "descent (m/s)",
+        "analytic (m/s)",
+        "peak riser (N)",
         "RHS calls",
     ):
         table.add_column(col, justify="right")
@@ -118,6 +119,66 @@ def demo(
     console.print(table)
     if out is not None:
         console.print(f"wrote outputs under {out}/")
+
+
+@app.command()
+@guarded
+def release(
+    scenario: ScenarioArg = None,
+    model: ModelOpt = "multibody",
+    out: OutOpt = Path("airdropsim-out"),
+    set_: SetOpt = None,
+) -> None:
+    """Find the stabilisation and release (jettison) points; write summary.json.
+
+    Exits with status 1 when no time satisfies every release criterion.
+    """
+    get_model(model)
+    s = scenario_from(scenario, set_)
+    note(_COMPILE_NOTE)
+    traj = run_simulation(s, model)
+    result = analyse_descent(traj, s).to_dict()
+    out.mkdir(parents=True, exist_ok=True)
+    path = traj.write_summary(out / "summary.json", {"descent_analysis": result})
+    stab = result["stabilization"]
+    if stab is not None:
+        console.print(
+            f"stabilised at t = {stab['t']:.2f} s: drop {stab['drop']:.1f} m, "
+            f"horizontal distance {stab['horizontal_distance']:.1f} m"
+        )
+    else:
+        console.print(f"not stabilised: {result['stabilization_reason']}")
+    rel = result["release"]
+    if rel is None:
+        console.print(f"no release point: {result['release_reason']}", markup=False)
+        for f in result["release_failures"]:
+            console.print(f"  {f['message']}", markup=False)
+        console.print(f"wrote {path}")
+        raise typer.Exit(1)
+    table = Table(title=f"release point ({model})")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    units = {"t": "s", "pitch": "deg", "yaw": "deg", "roll": "deg", "pitch_deviation": "deg"}
+    for key in (
+        "t",
+        "x",
+        "y",
+        "z",
+        "drop",
+        "vx",
+        "vz",
+        "descent_rate",
+        "pitch",
+        "pitch_deviation",
+        "yaw",
+        "roll",
+    ):
+        table.add_row(
+            f"{key} ({units.get(key, 'm/s' if key.startswith(('v', 'desc')) else 'm')})",
+            f"{rel[key]:.3f}",
+        )
+    console.print(table)
+    console.print(f"wrote {path}")
 
 
 def run() -> None:
