@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from airdropsim.analysis.descent import analyse_descent
 from airdropsim.cli.common import (
     OutOpt,
     ScenarioArg,
@@ -17,7 +18,6 @@ from airdropsim.cli.common import (
     note,
     scenario_from,
 )
-from airdropsim.analysis.descent import analyse_descent
 from airdropsim.integrate.solve import simulate as run_simulation
 from airdropsim.models.system import MODEL_NAMES, get_model
 from airdropsim.report.outputs import write_simulation
