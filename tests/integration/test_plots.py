@@ -21,9 +21,9 @@ MIN_WIDTH, MIN_HEIGHT = 800, 600
 
 @pytest.fixture(scope="module")
 def short_runs():
-    """Multibody and point-mass runs of the reference scenario, cut at 15 s."""
+    """Runs of the reference scenario with each model, cut at 15 s."""
     scenario = reference_scenario(["integrator.t_end=15"])
-    return {model: simulate(scenario, model) for model in ("multibody", "pointmass")}
+    return {model: simulate(scenario, model) for model in ("multibody", "rigid", "pointmass")}
 
 
 def png_size(path: Path) -> tuple[int, int]:

@@ -59,7 +59,7 @@ def simulate(
     s = scenario_from(scenario, set_)
     note(_COMPILE_NOTE)
     traj = run_simulation(s, model)
-    paths = write_simulation(traj, out)
+    paths = write_simulation(traj, out, analysis=analyse_descent(traj, s))
     sm = traj.summary
     end = sm["end_state"]
     console.print(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from airdropsim.analysis.descent import DescentAnalysis
 from airdropsim.report.plots import plot_trajectory
 from airdropsim.results.trajectory import Trajectory
 
