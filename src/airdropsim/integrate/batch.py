@@ -1,0 +1,783 @@
+"""Compiled adaptive Dormand-Prince RK45 for many samples at once (Monte Carlo base).
+
+Every sample is integrated independently, with its own step-size control, inside one
+``numba.prange`` loop, so a batch runs on all cores and the result of a sample does
+not depend on which other samples share the batch (bit for bit).
+
+Method
+------
+* Dormand & Prince (1980) RK5(4)7M: seven stages, FSAL, the fifth-order solution is
+  propagated and the embedded fourth-order one estimates the error.
+* Error norm and step-size control as in scipy's ``RK45`` (Hairer, Norsett & Wanner,
+  *Solving ODEs I*, sec. II.4): the RMS norm of ``err / (atol + rtol max(|y|, |y_new|))``;
+  a step is accepted when the norm is below 1; new step ``h * factor`` with ``factor =
+  0.9 norm^(-1/5)`` clipped to ``[0.2, 10]`` (no growth right after a rejection); the
+  first step chosen as in Hairer-Norsett-Wanner II.4 (scipy's ``select_initial_step``);
+  steps limited by ``max_step``; a step shorter than ten floating-point spacings of
+  ``t`` is a failure.  For the same ``rtol``/``atol`` this takes the same steps as
+  ``solve_ivp(method="RK45")`` up to rounding.
+* Dense output: the fourth-order continuous extension of Dormand & Prince (1986) as
+  given in Hairer-Norsett-Wanner II.6 (the ``dopri5`` coefficients), a quartic in the
+  step fraction that matches ``y``, ``y'`` at both ends.  It fills the optional output
+  grid and locates ground contact.
+* Ground contact is a terminal event on the UAV mass-centre height (falling through
+  zero, checked at the step ends as ``solve_ivp`` does), located inside the step by
+  Brent's method on the dense output to about 1e-12 s; the state returned is the dense
+  output at that time.
+
+Model dispatch
+--------------
+The right-hand side is chosen by an integer model id inside the compiled code
+(:data:`MODEL_IDS`).  Passing the ``rhs`` dispatcher as a first-class function argument,
+or closing over it in a per-model factory, compiles just as well but numba cannot
+cache either (the cache key holds the dispatcher's identity, new in every process), so
+every new process would pay the full compilation again; the id switch caches with
+``cache=True`` and costs nothing measurable at run time.
+
+The first call in a fresh environment compiles the integrator (tens of seconds); later
+processes load it from numba's on-disk cache.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from airdropsim.models import layout as L
+from airdropsim.models import multibody, pointmass, rigid
+from airdropsim.models.params import pack_params
+from airdropsim.models.system import Model, get_model, no_turbulence, wind_params
+from airdropsim.physics.rotation import quat_to_dcm
+from airdropsim.scenario.schema import Scenario
+
+__all__ = [
+    "MODEL_IDS",
+    "STATUS_FAILED",
+    "STATUS_GROUND",
+    "STATUS_MAX_STEPS",
+    "STATUS_NAMES",
+    "STATUS_T_END",
+    "BatchResult",
+    "integrate_batch",
+    "integrate_scenarios",
+    "uav_positions",
+]
+
+# --- model ids (compile-time constants of the dispatch switch) ---------------------
+MULTIBODY = 0
+RIGID = 1
+POINTMASS = 2
+MODEL_IDS = {"multibody": MULTIBODY, "rigid": RIGID, "pointmass": POINTMASS}
+
+# --- per-sample status codes ------------------------------------------------------
+STATUS_GROUND = 0  # ground contact (terminal event)
+STATUS_T_END = 1  # reached t_end in the air
+STATUS_FAILED = 2  # step-size underflow, non-finite state or blow-up
+STATUS_MAX_STEPS = 3  # max_steps accepted steps without finishing
+STATUS_NAMES = {
+    STATUS_GROUND: "ground",
+    STATUS_T_END: "t_end",
+    STATUS_FAILED: "failed",
+    STATUS_MAX_STEPS: "max_steps",
+}
+
+#: A state magnitude above this is a blow-up (as ``solve.RUNAWAY_SPEED * 1e3``).
+BLOWUP = 2.0e6
+
+# --- Dormand-Prince RK5(4)7M tableau (Dormand & Prince 1980) -----------------------
+C2 = 1.0 / 5.0
+C3 = 3.0 / 10.0
+C4 = 4.0 / 5.0
+C5 = 8.0 / 9.0
+A21 = 1.0 / 5.0
+A31 = 3.0 / 40.0
+A32 = 9.0 / 40.0
+A41 = 44.0 / 45.0
+A42 = -56.0 / 15.0
+A43 = 32.0 / 9.0
+A51 = 19372.0 / 6561.0
+A52 = -25360.0 / 2187.0
+A53 = 64448.0 / 6561.0
+A54 = -212.0 / 729.0
+A61 = 9017.0 / 3168.0
+A62 = -355.0 / 33.0
+A63 = 46732.0 / 5247.0
+A64 = 49.0 / 176.0
+A65 = -5103.0 / 18656.0
+# fifth-order weights (= the last row of A: FSAL); b2 = b7 = 0
+B1 = 35.0 / 384.0
+B3 = 500.0 / 1113.0
+B4 = 125.0 / 192.0
+B5 = -2187.0 / 6784.0
+B6 = 11.0 / 84.0
+# error weights: fifth- minus fourth-order weights (b4 = 5179/57600, 0, 7571/16695,
+# 393/640, -92097/339200, 187/2100, 1/40)
+E1 = 71.0 / 57600.0
+E3 = -71.0 / 16695.0
+E4 = 71.0 / 1920.0
+E5 = -17253.0 / 339200.0
+E6 = 22.0 / 525.0
+E7 = -1.0 / 40.0
+# dense output (Hairer-Norsett-Wanner II.6, dopri5); d2 = 0
+D1 = -12715105075.0 / 11282082432.0
+D3 = 87487479700.0 / 32700410799.0
+D4 = -10690763975.0 / 1880347072.0
+D5 = 701980252875.0 / 199316789632.0
+D6 = -1453857185.0 / 822651844.0
+D7 = 69997945.0 / 29380423.0
+
+# --- step-size control (as scipy's RK45) -----------------------------------------------
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+ERROR_EXPONENT = -1.0 / 5.0  # -1 / (error estimator order + 1)
+ESTIMATOR_ORDER = 4
+
+#: absolute tolerance of the ground-contact time, s (Brent adds 2 eps |t|)
+EVENT_XTOL = 1e-12
+EVENT_MAX_ITER = 200
+
+
+# ----------------------------------------------------------------------------------
+# compiled kernels
+# ----------------------------------------------------------------------------------
+@numba.njit(cache=True, nogil=True)
+def _rhs(model_id, t, y, p, wp, tt0, tdt, table, dydt):
+    """``dydt = f(t, y)`` of model ``model_id``; NaN if the model raises."""
+    try:
+        if model_id == MULTIBODY:
+            multibody.rhs(t, y, p, wp, tt0, tdt, table, dydt)
+        elif model_id == RIGID:
+            rigid.rhs(t, y, p, wp, tt0, tdt, table, dydt)
+        else:
+            pointmass.rhs(t, y, p, wp, tt0, tdt, table, dydt)
+    except Exception:  # e.g. a singular mass matrix: report it as a failed sample
+        dydt[:] = np.nan
+
+
+@numba.njit(cache=True, nogil=True)
+def _uav_height(model_id, y, p, dcm):
+    """Height of the UAV mass centre above ground (``system.uav_height``)."""
+    if model_id == MULTIBODY:
+        return y[L.S_R_UAV + 1]
+    if model_id == POINTMASS:
+        return y[L.M_R + 1]
+    quat_to_dcm(y[L.R_Q : L.R_Q + 4], dcm)
+    return y[L.R_R_CM + 1] + p[L.P_RB_X_UAV] * dcm[1, 0]
+
+
+@numba.njit(cache=True, nogil=True)
+def _rms(x_sq_sum, n):
+    return math.sqrt(x_sq_sum / n)
+
+
+@numba.njit(cache=True, nogil=True)
+def _initial_step(model_id, t0, y0, f0, p, wp, tt0, tdt, table, t_end, max_step, rtol, atol, work):
+    """First step size (Hairer-Norsett-Wanner II.4, as scipy's ``select_initial_step``).
+
+    Uses one extra right-hand-side evaluation; ``work`` is (2, n) scratch.
+    """
+    n = y0.shape[0]
+    interval = abs(t_end - t0)
+    if interval == 0.0:
+        return 0.0
+    s0 = 0.0
+    s1 = 0.0
+    for i in range(n):
+        sc = atol + abs(y0[i]) * rtol
+        s0 += (y0[i] / sc) ** 2
+        s1 += (f0[i] / sc) ** 2
+    d0 = _rms(s0, n)
+    d1 = _rms(s1, n)
+    if d0 < 1e-5 or d1 < 1e-5:
+        h0 = 1e-6
+    else:
+        h0 = 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    y1 = work[0]
+    f1 = work[1]
+    for i in range(n):
+        y1[i] = y0[i] + h0 * f0[i]
+    _rhs(model_id, t0 + h0, y1, p, wp, tt0, tdt, table, f1)
+    s2 = 0.0
+    for i in range(n):
+        sc = atol + abs(y0[i]) * rtol
+        s2 += ((f1[i] - f0[i]) / sc) ** 2
+    d2 = _rms(s2, n) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (ESTIMATOR_ORDER + 1))
+    h = min(100.0 * h0, h1)
+    h = min(h, interval)
+    return min(h, max_step)
+
+
+@numba.njit(cache=True, nogil=True)
+def _dense_coefficients(y, y_new, k, h, r):
+    """Continuous-extension coefficients of the step (``r`` is (4, n))."""
+    n = y.shape[0]
+    for i in range(n):
+        r2 = y_new[i] - y[i]
+        r3 = h * k[0, i] - r2
+        r[0, i] = r2
+        r[1, i] = r3
+        r[2, i] = r2 - h * k[6, i] - r3
+        r[3, i] = h * (
+            D1 * k[0, i]
+            + D3 * k[2, i]
+            + D4 * k[3, i]
+            + D5 * k[4, i]
+            + D6 * k[5, i]
+            + D7 * k[6, i]
+        )
+
+
+@numba.njit(cache=True, nogil=True)
+def _dense_eval(y, r, theta, out):
+    """State at fraction ``theta`` of the step from the dense-output coefficients."""
+    s = 1.0 - theta
+    for i in range(y.shape[0]):
+        out[i] = y[i] + theta * (r[0, i] + s * (r[1, i] + theta * (r[2, i] + s * r[3, i])))
+
+
+@numba.njit(cache=True, nogil=True)
+def _height_at(model_id, t, t_old, h, y, r, p, ybuf, dcm):
+    _dense_eval(y, r, (t - t_old) / h, ybuf)
+    return _uav_height(model_id, ybuf, p, dcm)
+
+
+@numba.njit(cache=True, nogil=True)
+def _locate_ground(model_id, t_old, t_new, g_old, g_new, h, y, r, p, ybuf, dcm):
+    """Time of the zero of the UAV height inside the step, by Brent's method (1973).
+
+    The bracket is ``[t_old, t_new]`` with ``g_old >= 0 >= g_new``.
+    """
+    a = t_old
+    b = t_new
+    fa = g_old
+    fb = g_new
+    if fa == 0.0:
+        return a
+    if fb == 0.0:
+        return b
+    c = a
+    fc = fa
+    d = b - a
+    e = d
+    eps = np.finfo(np.float64).eps
+    for _ in range(EVENT_MAX_ITER):
+        if (fb > 0.0 and fc > 0.0) or (fb < 0.0 and fc < 0.0):
+            # keep the root between b (best estimate) and c
+            c = a
+            fc = fa
+            d = b - a
+            e = d
+        if abs(fc) < abs(fb):
+            a = b
+            b = c
+            c = a
+            fa = fb
+            fb = fc
+            fc = fa
+        tol = 2.0 * eps * abs(b) + 0.5 * EVENT_XTOL
+        m = 0.5 * (c - b)
+        if abs(m) <= tol or fb == 0.0:
+            return b
+        if abs(e) >= tol and abs(fa) > abs(fb):
+            s = fb / fa
+            if a == c:  # secant
+                pp = 2.0 * m * s
+                qq = 1.0 - s
+            else:  # inverse quadratic interpolation
+                qq = fa / fc
+                rr = fb / fc
+                pp = s * (2.0 * m * qq * (qq - rr) - (b - a) * (rr - 1.0))
+                qq = (qq - 1.0) * (rr - 1.0) * (s - 1.0)
+            if pp > 0.0:
+                qq = -qq
+            else:
+                pp = -pp
+            if 2.0 * pp < min(3.0 * m * qq - abs(tol * qq), abs(e * qq)):
+                e = d
+                d = pp / qq
+            else:  # interpolation rejected: bisect
+                d = m
+                e = m
+        else:
+            d = m
+            e = m
+        a = b
+        fa = fb
+        if abs(d) > tol:
+            b += d
+        else:
+            b += tol if m > 0.0 else -tol
+        fb = _height_at(model_id, b, t_old, h, y, r, p, ybuf, dcm)
+    return b
+
+
+@numba.njit(cache=True, nogil=True)
+def _all_finite_below(y, limit):
+    for i in range(y.shape[0]):
+        if not (abs(y[i]) <= limit):  # also catches NaN
+            return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _integrate_one(
+    model_id,
+    y0,
+    p,
+    wp,
+    tt0,
+    tdt,
+    table,
+    t0,
+    t_end,
+    rtol,
+    atol,
+    max_step,
+    max_steps,
+    blowup,
+    t_grid,
+    y_grid,
+    y_final,
+):
+    """Integrate one sample; fill ``y_final`` and the rows of ``y_grid`` it reaches.
+
+    Returns ``(t_final, status, nfev, n_steps, n_rejected, n_grid)`` where ``n_grid``
+    is the number of leading output rows filled.
+    """
+    n = y0.shape[0]
+    n_out = t_grid.shape[0]
+    k = np.empty((7, n))
+    y = y0.copy()
+    y_new = np.empty(n)
+    ytmp = np.empty(n)
+    r = np.empty((4, n))
+    work = np.empty((2, n))
+    dcm = np.empty((3, 3))
+    k1 = k[0]
+    k2 = k[1]
+    k3 = k[2]
+    k4 = k[3]
+    k5 = k[4]
+    k6 = k[5]
+    k7 = k[6]
+
+    t = t0
+    nfev = 0
+    n_steps = 0
+    n_rejected = 0
+    i_grid = 0
+    y_final[:] = y
+    if n_out > 0 and t_grid[0] == t0:
+        y_grid[0, :] = y
+        i_grid = 1
+
+    _rhs(model_id, t, y, p, wp, tt0, tdt, table, k1)
+    nfev += 1
+    if not (_all_finite_below(y, blowup) and _all_finite_below(k1, np.inf)):
+        return t, STATUS_FAILED, nfev, n_steps, n_rejected, i_grid
+    h_abs = _initial_step(
+        model_id, t, y, k1, p, wp, tt0, tdt, table, t_end, max_step, rtol, atol, work
+    )
+    nfev += 1
+    if not (h_abs > 0.0):  # NaN initial step: the second evaluation was non-finite
+        return t, STATUS_FAILED, nfev, n_steps, n_rejected, i_grid
+    g_old = _uav_height(model_id, y, p, dcm)
+
+    while True:
+        if t >= t_end:
+            y_final[:] = y
+            return t, STATUS_T_END, nfev, n_steps, n_rejected, i_grid
+        if n_steps >= max_steps:
+            y_final[:] = y
+            return t, STATUS_MAX_STEPS, nfev, n_steps, n_rejected, i_grid
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs > max_step:
+            h_abs = max_step
+        elif h_abs < min_step:
+            h_abs = min_step
+
+        # --- one accepted step (after any number of rejections) --------------------
+        rejected = False
+        while True:
+            if h_abs < min_step:
+                y_final[:] = y
+                return t, STATUS_FAILED, nfev, n_steps, n_rejected, i_grid
+            t_new = t + h_abs
+            if t_new > t_end:
+                t_new = t_end
+            h = t_new - t
+            h_abs = abs(h)
+
+            for i in range(n):
+                ytmp[i] = y[i] + h * (A21 * k1[i])
+            _rhs(model_id, t + C2 * h, ytmp, p, wp, tt0, tdt, table, k2)
+            for i in range(n):
+                ytmp[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
+            _rhs(model_id, t + C3 * h, ytmp, p, wp, tt0, tdt, table, k3)
+            for i in range(n):
+                ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+            _rhs(model_id, t + C4 * h, ytmp, p, wp, tt0, tdt, table, k4)
+            for i in range(n):
+                ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
+            _rhs(model_id, t + C5 * h, ytmp, p, wp, tt0, tdt, table, k5)
+            for i in range(n):
+                ytmp[i] = y[i] + h * (
+                    A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]
+                )
+            _rhs(model_id, t + h, ytmp, p, wp, tt0, tdt, table, k6)
+            for i in range(n):
+                y_new[i] = y[i] + h * (
+                    B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]
+                )
+            _rhs(model_id, t + h, y_new, p, wp, tt0, tdt, table, k7)
+            nfev += 6
+
+            s = 0.0
+            for i in range(n):
+                err = h * (
+                    E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]
+                )
+                sc = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+                s += (err / sc) ** 2
+            error_norm = _rms(s, n)
+
+            if error_norm < 1.0:
+                if error_norm == 0.0:
+                    factor = MAX_FACTOR
+                else:
+                    factor = min(MAX_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                break
+            # rejected (a NaN norm is a rejection too, with the smallest factor)
+            factor = SAFETY * error_norm**ERROR_EXPONENT
+            if not (factor > MIN_FACTOR):
+                factor = MIN_FACTOR
+            h_abs *= factor
+            rejected = True
+            n_rejected += 1
+
+        n_steps += 1
+        if not _all_finite_below(y_new, blowup):
+            y_final[:] = y_new
+            return t_new, STATUS_FAILED, nfev, n_steps, n_rejected, i_grid
+
+        # --- ground contact: falling through zero between the step ends -------------
+        g_new = _uav_height(model_id, y_new, p, dcm)
+        ground = g_old >= 0.0 and g_new <= 0.0
+        last = t_new >= t_end  # (any grid point left then is past t_end by rounding)
+        if ground or (i_grid < n_out and (t_grid[i_grid] <= t_new or last)):
+            _dense_coefficients(y, y_new, k, h, r)
+        t_stop = t_new
+        if ground:
+            t_stop = _locate_ground(model_id, t, t_new, g_old, g_new, h, y, r, p, ytmp, dcm)
+        # --- output rows inside (t, t_stop] -----------------------------------------
+        while i_grid < n_out and (t_grid[i_grid] <= t_stop or (last and not ground)):
+            theta = (t_grid[i_grid] - t) / h
+            if theta > 1.0:  # a last grid point past t_end by rounding
+                theta = 1.0
+            _dense_eval(y, r, theta, y_grid[i_grid])
+            i_grid += 1
+        if ground:
+            _dense_eval(y, r, (t_stop - t) / h, y_final)
+            return t_stop, STATUS_GROUND, nfev, n_steps, n_rejected, i_grid
+
+        t = t_new
+        g_old = g_new
+        y[:] = y_new
+        k1[:] = k7  # first same as last
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _integrate_many(
+    model_id,
+    y0s,
+    params,
+    wps,
+    tt0,
+    tdt,
+    table,
+    t0,
+    t_end,
+    rtol,
+    atol,
+    max_step,
+    max_steps,
+    blowup,
+    t_grid,
+    y_grid,
+    t_final,
+    y_final,
+    status,
+    nfev,
+    n_steps,
+    n_rejected,
+    n_grid,
+):
+    for j in numba.prange(y0s.shape[0]):
+        res = _integrate_one(
+            model_id,
+            y0s[j].copy(),
+            params[j].copy(),
+            wps[j].copy(),
+            tt0,
+            tdt,
+            table,
+            t0,
+            t_end,
+            rtol,
+            atol,
+            max_step,
+            max_steps,
+            blowup,
+            t_grid,
+            y_grid[j],
+            y_final[j],
+        )
+        t_final[j] = res[0]
+        status[j] = res[1]
+        nfev[j] = res[2]
+        n_steps[j] = res[3]
+        n_rejected[j] = res[4]
+        n_grid[j] = res[5]
+
+
+# ----------------------------------------------------------------------------------
+# Python API
+# ----------------------------------------------------------------------------------
+@dataclass
+class BatchResult:
+    """Per-sample results of :func:`integrate_batch` (``n`` samples, ``m`` states).
+
+    ``y_out[j, i]`` is sample ``j`` at ``t_out[i]``; rows after its ground contact (or
+    failure) are NaN, ``n_out[j]`` is the number of rows it filled.  Without an output
+    grid ``t_out`` is empty and ``y_out`` has shape (n, 0, m).
+    """
+
+    model: str
+    t_final: np.ndarray  # (n,) time of ground contact / t_end / failure
+    y_final: np.ndarray  # (n, m) state at t_final
+    status: np.ndarray  # (n,) STATUS_* codes
+    nfev: np.ndarray  # (n,) right-hand-side evaluations
+    n_steps: np.ndarray  # (n,) accepted steps
+    n_rejected: np.ndarray  # (n,) rejected steps
+    t_out: np.ndarray  # (k,) output grid
+    y_out: np.ndarray  # (n, k, m) states on the grid
+    n_out: np.ndarray  # (n,) filled grid rows
+    wall_time: float  # s, the compiled call only
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.status.shape[0])
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Samples that reached the ground or ``t_end``."""
+        return (self.status == STATUS_GROUND) | (self.status == STATUS_T_END)
+
+    def status_name(self, j: int) -> str:
+        return STATUS_NAMES[int(self.status[j])]
+
+
+def _per_sample(a: np.ndarray, n: int, width: int, what: str) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if a.ndim == 1:
+        a = np.broadcast_to(a, (n, a.shape[0])).copy()
+    if a.shape != (n, width):
+        raise ValueError(f"{what}: expected shape ({n}, {width}) or ({width},), got {a.shape}")
+    return a
+
+
+def integrate_batch(
+    model_name: str,
+    y0s: np.ndarray,
+    params: np.ndarray,
+    wind_p: np.ndarray,
+    t0: float = 0.0,
+    t_end: float = 60.0,
+    rtol: float = 1e-6,
+    atol: float = 1e-6,
+    max_step: float = 1.0,
+    turbulence: tuple[float, float, np.ndarray] | None = None,
+    output_dt: float | None = None,
+    *,
+    max_steps: int = 100_000,
+    blowup: float = BLOWUP,
+    threads: int | None = None,
+) -> BatchResult:
+    """Integrate ``n`` independent samples of one model from ``t0`` to ground or ``t_end``.
+
+    Parameters
+    ----------
+    model_name
+        ``"multibody"``, ``"rigid"`` or ``"pointmass"``.
+    y0s, params, wind_p
+        Initial states (n, state), parameter vectors (n, ``layout.N_PARAMS``) and wind
+        vectors (n, ``wind.N_WIND_PARAMS``); a 1-D ``params``/``wind_p`` is shared.
+    t0, t_end
+        Start and (absolute) end time, s.
+    rtol, atol, max_step
+        As ``solve_ivp``: scalar tolerances and the largest step, s.
+    turbulence
+        ``(t0, dt, table)`` shared by all samples; ``None``: ``system.no_turbulence()``.
+    output_dt
+        Spacing of an output grid ``t0 + output_dt * i`` up to ``t_end`` (as
+        ``solve.integrate``), filled by dense output; ``None``: no grid.
+    max_steps
+        Accepted steps per sample before it stops with ``STATUS_MAX_STEPS``.
+    blowup
+        A state magnitude above this (or a non-finite state) is ``STATUS_FAILED``.
+    threads
+        Threads for the ``prange`` loop (default: numba's, i.e. all cores).
+
+    The first call in a fresh environment compiles the integrator (tens of seconds; then
+    cached on disk by numba).  Samples never interact: sample ``j`` gives the same bits
+    whatever the rest of the batch.
+    """
+    if model_name not in MODEL_IDS:
+        get_model(model_name)  # raises the model error with the list of names
+    m = get_model(model_name)
+    y0s = np.ascontiguousarray(y0s, dtype=np.float64)
+    if y0s.ndim != 2 or y0s.shape[1] != m.state_size:
+        raise ValueError(f"y0s: expected shape (n, {m.state_size}), got {y0s.shape}")
+    n = y0s.shape[0]
+    params = _per_sample(params, n, L.N_PARAMS, "params")
+    wind_p = _per_sample(wind_p, n, np.shape(wind_p)[-1], "wind_p")
+    tt0, tdt, table = no_turbulence() if turbulence is None else turbulence
+    table = np.ascontiguousarray(table, dtype=np.float64)
+    if not (t_end > t0):
+        raise ValueError("t_end must be greater than t0")
+    if output_dt is not None:
+        if not output_dt > 0:
+            raise ValueError("output_dt must be positive")
+        n_out = int(math.floor((t_end - t0) / output_dt + 1e-9)) + 1
+        t_grid = t0 + output_dt * np.arange(n_out)
+    else:
+        t_grid = np.empty(0)
+    y_grid = np.full((n, t_grid.shape[0], m.state_size), np.nan)
+    t_final = np.empty(n)
+    y_final = np.empty((n, m.state_size))
+    status = np.empty(n, dtype=np.int64)
+    nfev = np.empty(n, dtype=np.int64)
+    n_steps = np.empty(n, dtype=np.int64)
+    n_rejected = np.empty(n, dtype=np.int64)
+    n_grid = np.empty(n, dtype=np.int64)
+
+    previous = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(int(threads))
+    try:
+        start = time.perf_counter()
+        _integrate_many(
+            MODEL_IDS[model_name],
+            y0s,
+            params,
+            wind_p,
+            float(tt0),
+            float(tdt),
+            table,
+            float(t0),
+            float(t_end),
+            float(rtol),
+            float(atol),
+            float(max_step),
+            int(max_steps),
+            float(blowup),
+            t_grid,
+            y_grid,
+            t_final,
+            y_final,
+            status,
+            nfev,
+            n_steps,
+            n_rejected,
+            n_grid,
+        )
+        wall = time.perf_counter() - start
+    finally:
+        numba.set_num_threads(previous)
+    return BatchResult(
+        model_name,
+        t_final,
+        y_final,
+        status,
+        nfev,
+        n_steps,
+        n_rejected,
+        t_grid,
+        y_grid,
+        n_grid,
+        wall,
+    )
+
+
+def integrate_scenarios(
+    scenarios: Sequence[Scenario],
+    model: str | Model = "multibody",
+    *,
+    output: bool = False,
+    turbulence: tuple[float, float, np.ndarray] | None = None,
+    max_steps: int = 100_000,
+    threads: int | None = None,
+) -> BatchResult:
+    """Integrate one sample per scenario (from t = 0), like ``solve.integrate`` each.
+
+    The scenarios may differ in anything but their ``integrator`` settings (one
+    ``rtol``/``atol``/``max_step``/``t_end`` for the batch; method RK45).  With
+    ``output=True`` the states on the scenarios' ``output_dt`` grid are kept.  The
+    first call compiles (see :func:`integrate_batch`).
+    """
+    m = get_model(model) if isinstance(model, str) else model
+    if not scenarios:
+        raise ValueError("no scenarios")
+    ig = scenarios[0].integrator
+    for s in scenarios[1:]:
+        if s.integrator != ig:
+            raise ValueError("all scenarios of a batch need the same integrator settings")
+    if ig.method != "RK45":
+        raise ValueError(f"the batch integrator is RK45 only (scenario asks {ig.method})")
+    params = np.stack([pack_params(s) for s in scenarios])
+    wind = np.stack([wind_params(s) for s in scenarios])
+    y0s = np.stack([m.initial_state(s, p) for s, p in zip(scenarios, params, strict=True)])
+    return integrate_batch(
+        m.name,
+        y0s,
+        params,
+        wind,
+        0.0,
+        ig.t_end,
+        ig.rtol,
+        ig.atol,
+        ig.max_step,
+        turbulence,
+        ig.output_dt if output else None,
+        max_steps=max_steps,
+        threads=threads,
+    )
+
+
+def uav_positions(model_name: str, y: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """Ground-frame UAV mass-centre positions (n, 3) of one state per sample.
+
+    ``y`` (n, state) e.g. :attr:`BatchResult.y_final` (the impact points), ``params``
+    (n, ``N_PARAMS``) or one shared vector.
+    """
+    m = get_model(model_name)
+    y = np.atleast_2d(np.asarray(y, dtype=float))
+    params = _per_sample(params, y.shape[0], L.N_PARAMS, "params")
+    out = np.empty((y.shape[0], 3))
+    for j in range(y.shape[0]):
+        out[j] = m.positions(y[j : j + 1], params[j])["uav"][0]
+    return out
