@@ -110,7 +110,7 @@ def demo(
             f"{sm['end_state']['x']:.1f}",
             f"{traj['pitch'][i5]:.1f}",
             f"{sm['steady_descent_rate']:.2f}",
-            f"{sm['analytic_descent_rate_at_end']:.2f}",
+            "-" if (a := sm["analytic_descent_rate_at_end"]) is None else f"{a:.2f}",
             f"{sm['peak_riser_force']:.0f}",
             str(sm["rhs_evaluations"]),
         )

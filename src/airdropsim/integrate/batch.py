@@ -229,12 +229,7 @@ def _dense_coefficients(y, y_new, k, h, r):
         r[1, i] = r3
         r[2, i] = r2 - h * k[6, i] - r3
         r[3, i] = h * (
-            D1 * k[0, i]
-            + D3 * k[2, i]
-            + D4 * k[3, i]
-            + D5 * k[4, i]
-            + D6 * k[5, i]
-            + D7 * k[6, i]
+            D1 * k[0, i] + D3 * k[2, i] + D4 * k[3, i] + D5 * k[4, i] + D6 * k[5, i] + D7 * k[6, i]
         )
 
 

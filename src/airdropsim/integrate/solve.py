@@ -1,7 +1,8 @@
 """The one seam to scipy's ``solve_ivp``: integrate a model from a scenario.
 
 Ground contact of the UAV mass centre is a terminal event; ``t_end`` is the other
-stop.  A run that blows up (non-finite state, runaway speed) raises
+stop.  A run that fails (solver failure, non-finite state, any state entry above
+``RUNAWAY_SPEED * 1e3``, or the right-hand-side evaluation budget spent) raises
 :class:`SimulationError` instead of returning NaN rows.
 """
 
@@ -270,7 +271,7 @@ def _summary(m, scenario, cols, raw, p, peak_riser, t_peak) -> dict:
     analytic = (
         steady_descent_rate(m_total, p[L.P_GRAVITY], rho_end, pointmass.drag_area(p))
         if rho_end > 0
-        else float("inf")
+        else None
     )
     end = {k: float(v[-1]) for k, v in cols.items()}
     return {

@@ -20,7 +20,7 @@ from airdropsim.physics.rotation import (
     quat_multiply,
     quat_to_dcm,
 )
-from airdropsim.physics.wind import N_WIND_PARAMS, pack_wind_params
+from airdropsim.physics.wind import pack_wind_params
 from airdropsim.scenario.schema import Scenario
 
 MODEL_NAMES = ("multibody", "rigid", "pointmass")
@@ -81,18 +81,17 @@ def _multibody_initial(scenario: Scenario, p: np.ndarray) -> np.ndarray:
     y[L.S_V_UAV : L.S_V_UAV + 3] = c_nb.T @ deployment_velocity(scenario)
     modes = scenario.parachute.modes
     if modes.enabled and modes.initial == "equilibrium":
-        _modal_equilibrium(y, p)
+        _modal_equilibrium(y, p, wind_params(scenario))
     return y
 
 
-def _modal_equilibrium(y: np.ndarray, p: np.ndarray, iterations: int = 8) -> None:
+def _modal_equilibrium(y: np.ndarray, p: np.ndarray, wp: np.ndarray, iterations: int = 8) -> None:
     """Set the modal displacements to their static equilibrium under the initial load.
 
     Fixed-point iteration ``q <- q + q''(q) / w^2`` (the load depends weakly on ``q``
     through the incidence shift).
     """
     omega2 = p[L.P_OMEGA_N : L.P_OMEGA_N + 6] ** 2
-    wp = np.zeros(N_WIND_PARAMS)
     t0, dt, table = no_turbulence()
     d = np.empty_like(y)
     for _ in range(iterations):
@@ -180,12 +179,13 @@ def uav_velocity(model: Model, y: np.ndarray, p: np.ndarray) -> np.ndarray:
 def attitude(model: Model, y: np.ndarray, positions: dict, v_uav: np.ndarray) -> dict:
     """UAV attitude columns (radians) and body angular rate (rad/s)."""
     if model.name == "pointmass":
-        # aligned with the flight path: nose along the velocity, no roll
-        vx, vy, vz = v_uav[:, 0], v_uav[:, 1], v_uav[:, 2]
-        horiz = np.hypot(vx, vz)
-        pitch = np.arctan2(vy, np.where(horiz > 0, horiz, 1e-300))
-        yaw = np.arctan2(-vz, np.where(horiz > 0, vx, 1.0))
-        nose = v_uav / np.linalg.norm(v_uav, axis=1, keepdims=True)
+        # aligned with the flight path: nose along the velocity, no roll, in the same
+        # Z-Y-X chart as the other models (nose = (cos p cos y, sin p cos y, -sin y)),
+        # which is regular at nose-down
+        speed = np.linalg.norm(v_uav, axis=1, keepdims=True)
+        nose = v_uav / np.where(speed > 0, speed, 1.0)
+        yaw = np.arcsin(np.clip(-nose[:, 2], -1.0, 1.0))
+        pitch = np.arctan2(nose[:, 1], nose[:, 0])
         return {"pitch": pitch, "yaw": yaw, "roll": np.zeros_like(pitch), "nose": nose}
     dcm = positions["dcm_uav"]
     pitch, yaw, roll = dcm_to_pitch_yaw_roll(dcm)

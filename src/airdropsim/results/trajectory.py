@@ -36,7 +36,11 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "chute_x": ("m", "parachute mass centre, along track"),
     "chute_y": ("m", "parachute mass centre, height above ground"),
     "chute_z": ("m", "parachute mass centre, cross track"),
-    "riser_angle": ("deg", "angle between the UAV axis and the riser (chute axis)"),
+    "riser_angle": (
+        "deg",
+        "angle between the UAV tail direction (-x body) and the line from the UAV mass "
+        "centre to the parachute mass centre",
+    ),
     "riser_force": ("N", "magnitude of the riser force on the chute"),
     "bearing_angle": ("deg", "swivel angle of the bearing relative to the UAV"),
     **{f"q{i}": ("m", f"modal coordinate of canopy mode {i}") for i in range(1, 7)},

@@ -1,7 +1,7 @@
 """The deterministic scenario: pydantic v2 models loaded from TOML.
 
-Every field carries a unit, a description and bounds.  The reference values and their
-sources are in ``reference.toml`` beside this file (printed by ``airdropsim example``).
+Every field carries a unit, a description and bounds.  The defaults are the reference
+scenario (MODEL.md section 7); ``airdropsim example`` prints them as commented TOML.
 Stochastic specifications live apart, in ``dispersion.py``.
 """
 
@@ -50,8 +50,9 @@ def _check_triangle(name: str, ixx: float, iyy: float, izz: float) -> None:
 class UavFoldedAero(_Model):
     """Aerodynamics of the UAV body with its wings folded (a finned body of revolution).
 
-    Axial force ``q A C_A``, normal force ``q A (C_Na sin a cos a + C_dc (L D / A) sin^2 a)``
-    acting at the centre of pressure, damping moments ``q A L C_mq (w L / 2V)`` and
+    Axial force ``1/2 rho A C_A v_x |v_x|`` (axial velocity only), normal force
+    ``q A (C_Na sin a cos a + C_dc (L D / A) sin^2 a)`` acting at the centre of pressure,
+    damping moments ``q A L C_mq (w L / 2V)`` and
     ``q A D C_lp (p D / 2V)``; ``A`` is the frontal area.  Slender-body theory gives
     ``C_Na = 2`` per rad for the nose (Munk); the crossflow term is Allen & Perkins
     (NACA TR-1048, 1951).
@@ -244,8 +245,8 @@ class CanopyModes(_Model):
 class Parachute(_Model):
     """Canopy with risers, attached to the bearing by a spherical joint.
 
-    Base aerodynamics in body axes: tangential ``C_T = C_D0`` and normal-force
-    coefficient ``C_N(alpha)``.  ``stability = "stable"`` uses
+    Base aerodynamics: drag ``C_D0`` along the relative wind plus a normal force
+    ``C_N(alpha)`` in the canopy plane (physics/canopy.py).  ``stability = "stable"`` uses
     ``C_N = C_Na sin(a) cos(a)``: a restoring normal force, as of conical, ribbon or
     guide-surface canopies (Knacke 1992, section 5.1).  ``"flat_circular"`` uses
     ``C_N = -C_Na sin(a) cos(a) (1 - sin^2 a / sin^2 a_trim)``: unstable about zero,
@@ -292,7 +293,11 @@ class Parachute(_Model):
 class Atmosphere(_Model):
     """Air: the 1976 US Standard Atmosphere, or vacuum (aerodynamics off)."""
 
-    model: Literal["isa", "vacuum"] = _f("isa", "-", "'isa' (via ambiance) or 'vacuum'")
+    model: Literal["isa", "vacuum"] = _f(
+        "isa",
+        "-",
+        "'isa' (US Standard Atmosphere 1976, compiled; tested against ambiance) or 'vacuum'",
+    )
     ground_elevation: float = _f(
         0.0, "m", "ground elevation above mean sea level", ge=-400, le=8000
     )
@@ -300,9 +305,13 @@ class Atmosphere(_Model):
 
 
 class Wind(_Model):
-    """Steady wind; ``from_heading`` is meteorological (where the wind comes from)."""
+    """Steady wind, uniform with height; ``from_heading`` is meteorological.
 
-    speed: float = _f(0.0, "m/s", "steady wind speed at the reference height", ge=0, le=60)
+    Shear, turbulence and gusts exist in physics/wind.py and are not yet exposed in
+    the scenario.
+    """
+
+    speed: float = _f(0.0, "m/s", "steady wind speed (uniform with height)", ge=0, le=60)
     from_heading: float = _f(
         0.0,
         "deg",
