@@ -11,6 +11,7 @@ from typing import Annotated, Any
 import typer
 from rich.console import Console
 
+from airdropsim.analysis.sweep import SweepError
 from airdropsim.integrate.solve import SimulationError
 from airdropsim.models.system import ModelError
 from airdropsim.scenario.load import ScenarioError, load_scenario
@@ -53,7 +54,7 @@ def guarded(func: Callable[..., Any]) -> Callable[..., Any]:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return func(*args, **kwargs)
-        except (ScenarioError, ModelError, InputError) as err:
+        except (ScenarioError, ModelError, InputError, SweepError) as err:
             fail(str(err), EXIT_BAD_INPUT)
         except SimulationError as err:
             fail(f"numerical failure: {err}", EXIT_NUMERICAL)

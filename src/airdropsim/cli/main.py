@@ -8,19 +8,24 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from airdropsim.analysis.compare import compare_models
 from airdropsim.analysis.descent import analyse_descent
+from airdropsim.analysis.paper_study import run_paper_study
+from airdropsim.analysis.sweep import parse_values, parse_vary, run_sweep, validate_axes
 from airdropsim.cli.common import (
     OutOpt,
     ScenarioArg,
     SetOpt,
     console,
+    err_console,
     guarded,
     note,
     scenario_from,
 )
 from airdropsim.integrate.solve import simulate as run_simulation
 from airdropsim.models.system import MODEL_NAMES, get_model
-from airdropsim.report.outputs import write_simulation
+from airdropsim.report.outputs import write_comparison, write_simulation, write_sweep
+from airdropsim.report.paper_study import write_paper_report
 from airdropsim.scenario.load import example_toml
 
 app = typer.Typer(
@@ -178,6 +183,177 @@ def release(
             f"{rel[key]:.3f}",
         )
     console.print(table)
+    console.print(f"wrote {path}")
+
+
+def _progress(label: str):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    progress = Progress(
+        f"[bold]{label}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+    )
+    return progress
+
+
+@app.command()
+@guarded
+def sweep(
+    scenario: ScenarioArg = None,
+    horizontal_speed: Annotated[
+        str | None, typer.Option("--horizontal-speed", help="speeds, m/s: v1,v2,...")
+    ] = None,
+    diameter: Annotated[
+        str | None, typer.Option("--diameter", help="canopy diameters, m: d1,d2,...")
+    ] = None,
+    vary: Annotated[
+        list[str] | None, typer.Option("--vary", help="any scenario key: key=v1,v2,...")
+    ] = None,
+    model: ModelOpt = "multibody",
+    workers: Annotated[int | None, typer.Option("--workers", min=1)] = None,
+    out: OutOpt = Path("airdropsim-sweep"),
+    set_: SetOpt = None,
+) -> None:
+    """Sweep speed x diameter (or any keys): sweep.csv, sweep.nc and figures."""
+    get_model(model)
+    s = scenario_from(scenario, set_)
+    axes: dict[str, list[float]] = {}
+    if horizontal_speed is not None:
+        axes["deployment.horizontal_speed"] = parse_values("--horizontal-speed", horizontal_speed)
+    if diameter is not None:
+        axes["parachute.diameter"] = parse_values("--diameter", diameter)
+    for item in vary or []:
+        key, values = parse_vary(item)
+        axes[key] = values
+    validate_axes(s, axes)
+    note(_COMPILE_NOTE)
+    with _progress("sweep") as progress:
+        task = progress.add_task("cases", total=None)
+        result = run_sweep(
+            s,
+            axes,
+            model,
+            workers=workers,
+            progress=lambda done, total: progress.update(task, completed=done, total=total),
+        )
+    paths = write_sweep(result, out)
+    table = Table(title=f"sweep ({model}): {len(result.rows)} cases")
+    for col in (
+        "speed (m/s)",
+        "D (m)",
+        "stab. t (s)",
+        "stab. drop (m)",
+        "stab. x (m)",
+        "release t (s)",
+        "release x (m)",
+        "release drop (m)",
+        "extreme",
+    ):
+        table.add_column(col, justify="right")
+    for r in result.rows:
+
+        def f(key, fmt="{:.2f}", r=r):
+            v = r.get(key)
+            return "-" if v is None else fmt.format(v)
+
+        table.add_row(
+            f("horizontal_speed", "{:g}"),
+            f("diameter", "{:g}"),
+            f("stabilization_time"),
+            f("stabilization_drop", "{:.1f}"),
+            f("stabilization_x", "{:.1f}"),
+            f("release_t"),
+            f("release_x", "{:.1f}"),
+            f("release_drop", "{:.1f}"),
+            "yes" if r.get("extreme_regime") else "",
+        )
+    console.print(table)
+    for r in result.rows:
+        if not r.get("release_found"):
+            reason = r.get("release_reason") or r.get("status", "")
+            console.print(
+                f"no release point at {r['horizontal_speed']:g} m/s, D = {r['diameter']:g} m: "
+                f"{reason}",
+                markup=False,
+            )
+    for p in paths.values():
+        console.print(f"wrote {p}")
+
+
+@app.command()
+@guarded
+def compare(
+    scenario: ScenarioArg = None,
+    out: OutOpt = Path("airdropsim-compare"),
+    set_: SetOpt = None,
+) -> None:
+    """Run multibody, rigid and pointmass on one case; differences at stabilisation and release."""
+    s = scenario_from(scenario, set_)
+    note(_COMPILE_NOTE)
+    result = compare_models(s)
+    paths = write_comparison(result, out)
+    table = Table(title="model comparison (differences from multibody)")
+    for col in (
+        "model",
+        "point",
+        "t (s)",
+        "x (m)",
+        "dx (m)",
+        "dx (%)",
+        "drop (m)",
+        "d drop (m)",
+        "d drop (%)",
+    ):
+        table.add_column(col, justify="right")
+    for r in result.rows:
+
+        def f(key, fmt="{:.2f}", r=r):
+            v = r.get(key)
+            return "-" if v is None else fmt.format(v)
+
+        table.add_row(
+            r["model"],
+            r["point"],
+            f("t"),
+            f("x"),
+            f("dx"),
+            f("dx_percent", "{:+.1f}"),
+            f("drop"),
+            f("ddrop"),
+            f("ddrop_percent", "{:+.1f}"),
+        )
+    console.print(table)
+    for p in paths.values():
+        console.print(f"wrote {p}")
+
+
+study_app = typer.Typer(help="End-to-end studies.", no_args_is_help=True)
+app.add_typer(study_app, name="study")
+
+
+@study_app.command("paper")
+@guarded
+def study_paper(
+    scenario: ScenarioArg = None,
+    workers: Annotated[int | None, typer.Option("--workers", min=1)] = None,
+    out: OutOpt = Path("airdropsim-study"),
+    set_: SetOpt = None,
+) -> None:
+    """The paper's 5 x 4 study with all three models; writes DIR/report.md."""
+    s = scenario_from(scenario, set_)
+    note(_COMPILE_NOTE)
+    with _progress("study") as progress:
+        task = progress.add_task("models", total=3)
+        study = run_paper_study(
+            s, workers=workers, progress=lambda done, total: progress.update(task, completed=done)
+        )
+    path = write_paper_report(study, out, title=f"The paper's parametric study: {s.name} vehicle")
+    for st in study.statements:
+        console.print(f"{st['id']:>15}: {st['ours']}", markup=False)
     console.print(f"wrote {path}")
 
 

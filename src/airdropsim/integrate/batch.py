@@ -495,8 +495,63 @@ def _integrate_one(
         k1[:] = k7  # first same as last
 
 
+@numba.njit(cache=True, nogil=True)
+def _run_sample(
+    j,
+    model_id,
+    y0s,
+    params,
+    wps,
+    tt0,
+    tdt,
+    table,
+    t0,
+    t_end,
+    rtol,
+    atol,
+    max_step,
+    max_steps,
+    blowup,
+    t_grid,
+    y_grid,
+    t_final,
+    y_final,
+    status,
+    nfev,
+    n_steps,
+    n_rejected,
+    n_grid,
+):
+    """Sample ``j`` of a batch, on private copies of its inputs."""
+    res = _integrate_one(
+        model_id,
+        y0s[j].copy(),
+        params[j].copy(),
+        wps[j].copy(),
+        tt0,
+        tdt,
+        table,
+        t0,
+        t_end,
+        rtol,
+        atol,
+        max_step,
+        max_steps,
+        blowup,
+        t_grid,
+        y_grid[j],
+        y_final[j],
+    )
+    t_final[j] = res[0]
+    status[j] = res[1]
+    nfev[j] = res[2]
+    n_steps[j] = res[3]
+    n_rejected[j] = res[4]
+    n_grid[j] = res[5]
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _integrate_many(
+def _integrate_parallel(
     model_id,
     y0s,
     params,
@@ -522,11 +577,12 @@ def _integrate_many(
     n_grid,
 ):
     for j in numba.prange(y0s.shape[0]):
-        res = _integrate_one(
+        _run_sample(
+            j,
             model_id,
-            y0s[j].copy(),
-            params[j].copy(),
-            wps[j].copy(),
+            y0s,
+            params,
+            wps,
             tt0,
             tdt,
             table,
@@ -538,15 +594,70 @@ def _integrate_many(
             max_steps,
             blowup,
             t_grid,
-            y_grid[j],
-            y_final[j],
+            y_grid,
+            t_final,
+            y_final,
+            status,
+            nfev,
+            n_steps,
+            n_rejected,
+            n_grid,
         )
-        t_final[j] = res[0]
-        status[j] = res[1]
-        nfev[j] = res[2]
-        n_steps[j] = res[3]
-        n_rejected[j] = res[4]
-        n_grid[j] = res[5]
+
+
+@numba.njit(cache=True, nogil=True)
+def _integrate_serial(
+    model_id,
+    y0s,
+    params,
+    wps,
+    tt0,
+    tdt,
+    table,
+    t0,
+    t_end,
+    rtol,
+    atol,
+    max_step,
+    max_steps,
+    blowup,
+    t_grid,
+    y_grid,
+    t_final,
+    y_final,
+    status,
+    nfev,
+    n_steps,
+    n_rejected,
+    n_grid,
+):
+    for j in range(y0s.shape[0]):
+        _run_sample(
+            j,
+            model_id,
+            y0s,
+            params,
+            wps,
+            tt0,
+            tdt,
+            table,
+            t0,
+            t_end,
+            rtol,
+            atol,
+            max_step,
+            max_steps,
+            blowup,
+            t_grid,
+            y_grid,
+            t_final,
+            y_final,
+            status,
+            nfev,
+            n_steps,
+            n_rejected,
+            n_grid,
+        )
 
 
 # ----------------------------------------------------------------------------------
@@ -641,9 +752,7 @@ def integrate_batch(
     cached on disk by numba).  Samples never interact: sample ``j`` gives the same bits
     whatever the rest of the batch.
     """
-    if model_name not in MODEL_IDS:
-        get_model(model_name)  # raises the model error with the list of names
-    m = get_model(model_name)
+    m = get_model(model_name)  # an unknown name raises system.ModelError (a ValueError)
     y0s = np.ascontiguousarray(y0s, dtype=np.float64)
     if y0s.ndim != 2 or y0s.shape[1] != m.state_size:
         raise ValueError(f"y0s: expected shape (n, {m.state_size}), got {y0s.shape}")
@@ -670,12 +779,15 @@ def integrate_batch(
     n_rejected = np.empty(n, dtype=np.int64)
     n_grid = np.empty(n, dtype=np.int64)
 
+    # one sample (or one thread): skip the thread pool, whose wake-up costs
+    # milliseconds on a loaded machine; the per-sample code is the same either way
+    kernel = _integrate_serial if n == 1 or threads == 1 else _integrate_parallel
     previous = numba.get_num_threads()
-    if threads is not None:
+    if threads is not None and threads > 1:
         numba.set_num_threads(int(threads))
     try:
         start = time.perf_counter()
-        _integrate_many(
+        kernel(
             MODEL_IDS[model_name],
             y0s,
             params,

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from airdropsim.analysis.compare import ModelComparison
 from airdropsim.analysis.descent import DescentAnalysis
-from airdropsim.report.plots import plot_trajectory
+from airdropsim.report.plots import plot_model_comparison, plot_trajectory
+from airdropsim.results.sweep import SweepResult
 from airdropsim.results.trajectory import Trajectory
 
 
@@ -38,3 +40,33 @@ def write_simulation(
             traj, out / "trajectory.png", markers=markers or None
         )
     return paths
+
+
+def write_sweep(result: SweepResult, out_dir: str | Path, *, plots: bool = True) -> dict[str, Path]:
+    """Write sweep.csv, sweep.nc and the sweep figures into ``out_dir``."""
+    from airdropsim.report.sweep_plots import plot_sweep_metrics, plot_sweep_trajectories
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {
+        "sweep.csv": result.write_csv(out / "sweep.csv"),
+        "sweep.nc": result.write_netcdf(out / "sweep.nc"),
+    }
+    if plots:
+        paths["sweep_trajectories.png"] = plot_sweep_trajectories(
+            result, out / "sweep_trajectories.png"
+        )
+        paths["sweep_metrics.png"] = plot_sweep_metrics(result, out / "sweep_metrics.png")
+    return paths
+
+
+def write_comparison(result: ModelComparison, out_dir: str | Path) -> dict[str, Path]:
+    """Write compare.json and model_comparison.png into ``out_dir``."""
+    import json
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "compare.json"
+    path.write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+    png = plot_model_comparison(result.trajectories, out / "model_comparison.png")
+    return {"compare.json": path, "model_comparison.png": png}

@@ -399,6 +399,17 @@ class ReleaseCriteriaSpec(_Model):
         return self
 
 
+class StudySpec(_Model):
+    """Parametric-study settings (paper: extreme regime, speed >= 45 m/s with D < 0.8 m)."""
+
+    extreme_speed_min: float = _f(
+        45.0, "m/s", "extreme regime: ejection speed at or above this", ge=0, le=200
+    )
+    extreme_diameter_max: float = _f(
+        0.8, "m", "extreme regime: canopy diameter below this", gt=0, le=50
+    )
+
+
 class Scenario(_Model):
     """A complete deterministic airdrop scenario."""
 
@@ -416,6 +427,7 @@ class Scenario(_Model):
     release: ReleaseCriteriaSpec = Field(
         default_factory=ReleaseCriteriaSpec, description="release criteria"
     )
+    study: StudySpec = Field(default_factory=StudySpec, description="parametric-study settings")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict (round-trips through :meth:`from_dict`)."""
