@@ -126,3 +126,62 @@ def test_release_prints_state_or_exits_1_with_the_failed_criterion(tmp_path):
     )
     assert bad.returncode == 1
     assert "descent_rate_min" in bad.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["sweep", "--diameter", ""], "empty"),
+        (["sweep", "--diameter", "0.6,,1.0"], "empty"),
+        (["sweep", "--diameter", "-0.6,1.0"], "parachute.diameter"),
+        (["sweep", "--horizontal-speed", "30,abc"], "not a number"),
+        (["sweep", "--vary", "parachute.colour=1,2"], "unknown scenario key"),
+        (["sweep", "--vary", "parachute=1,2"], "table"),
+        (["sweep"], "nothing to sweep"),
+    ],
+)
+def test_bad_sweep_input_exits_2(args, fragment):
+    assert_one_line_error(run(*args), fragment)
+
+
+@pytest.mark.slow
+def test_sweep_writes_csv_netcdf_and_figures(tmp_path):
+    out = tmp_path / "sw"
+    proc = run(
+        "sweep",
+        "--horizontal-speed",
+        "30,50",
+        "--diameter",
+        "0.6,1.0",
+        "--workers",
+        "2",
+        "--out",
+        str(out),
+        "--set",
+        "deployment.altitude=200",
+    )
+    assert proc.returncode == 0, proc.stderr
+    with (out / "sweep.csv").open() as fh:
+        header = next(csv.reader(fh))
+    for col in (
+        "horizontal_speed diameter stabilization_time stabilization_x stabilization_drop "
+        "release_found release_t release_x release_drop release_z release_descent_rate "
+        "release_pitch extreme_regime"
+    ).split():
+        assert col in header, col
+    import xarray as xr
+
+    with xr.open_dataset(out / "sweep.nc", engine="h5netcdf") as ds:
+        assert ds["x"].dims == ("horizontal_speed", "diameter", "t")
+    for png in ("sweep_trajectories.png", "sweep_metrics.png"):
+        assert (out / png).read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.slow
+def test_compare_writes_table_json_and_plot(tmp_path):
+    proc = run("compare", "--out", str(tmp_path / "c"), "--set", "deployment.altitude=200")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads((tmp_path / "c" / "compare.json").read_text())
+    models = {r["model"] for r in data["rows"]}
+    assert models == {"multibody", "rigid", "pointmass"}
+    assert (tmp_path / "c" / "model_comparison.png").exists()
