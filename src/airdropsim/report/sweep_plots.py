@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib import colormaps
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_hex
@@ -179,13 +180,7 @@ def _colors(n: int) -> list[str]:
     """Distinct colours for ``n`` series: tab10 for up to ten, else viridis."""
     if n <= 10:
         return [f"C{i}" for i in range(n)]
-    return [to_hex(c) for c in _viridis(np.linspace(0.0, 0.92, n))]
-
-
-def _viridis(values: np.ndarray):
-    from matplotlib import colormaps
-
-    return colormaps["viridis"](values)
+    return [to_hex(c) for c in colormaps["viridis"](np.linspace(0.0, 0.92, n))]
 
 
 def _grid_shape(n: int) -> tuple[int, int]:
@@ -278,11 +273,21 @@ def _ejection_height(y: np.ndarray) -> float | None:
     return float(first[0])
 
 
-def _notes_text(notes: dict[str, list[str]], width: int) -> str:
-    """Grouped "no release point" notes: one line (wrapped) per distinct reason."""
+def _notes_text(notes: dict[str, list[tuple[float, ...]]], keys: list[str], width: int) -> str:
+    """Grouped "no release point" notes: one line (wrapped) per distinct reason.
+
+    ``notes`` maps a reason to the values of ``keys`` of its cases; with one key the
+    values are listed once (``v = 30, 35 m/s``).
+    """
     lines = []
     for reason, cases in notes.items():
-        text = f"no release point ({'; '.join(cases)}): {reason}"
+        if not keys:
+            which = ""
+        elif len(keys) == 1:
+            which = f" ({_values_label(keys[0], [c[0] for c in cases])})"
+        else:
+            which = f" ({'; '.join(_combo_label(keys, c) for c in cases)})"
+        text = f"no release point{which}: {reason}"
         lines.append(textwrap.fill(text, width=width, subsequent_indent="   "))
     return "\n".join(lines)
 
@@ -358,9 +363,7 @@ def plot_sweep_trajectories(result: SweepResult, path: str | Path) -> Path:
             case = tuple(idx)
             row = rows[case]
             color = colors[li]
-            combo_text = _combo_label(
-                line_keys, [result.axes[k][i] for k, i in zip(line_keys, combo, strict=True)]
-            )
+            combo_values = tuple(result.axes[k][i] for k, i in zip(line_keys, combo, strict=True))
             extreme = bool(row.get("extreme_regime"))
             panel_extreme |= extreme
             xc = x_all[case][keep]
@@ -405,14 +408,13 @@ def plot_sweep_trajectories(result: SweepResult, path: str | Path) -> Path:
                     zorder=6,
                 )
             else:
-                notes.setdefault(abbreviate_reason(row), []).append(combo_text or "this case")
+                notes.setdefault(abbreviate_reason(row), []).append(combo_values)
         any_extreme |= panel_extreme
 
-        title = (
-            _value_label(panel_key, result.axes[panel_key][p])
-            if panel_key is not None
-            else "All cases"
-        )
+        if panel_key is not None:
+            title = _value_label(panel_key, result.axes[panel_key][p])
+        else:
+            title = _values_label(keys[0], result.axes[keys[0]])
         if panel_extreme:
             title += "  (dashed: extreme regime)"
         ax.set_title(title, fontsize=11)
@@ -420,7 +422,7 @@ def plot_sweep_trajectories(result: SweepResult, path: str | Path) -> Path:
             ax.text(
                 0.02,
                 0.03,
-                _notes_text(notes, wrap),
+                _notes_text(notes, line_keys, wrap),
                 transform=ax.transAxes,
                 ha="left",
                 va="bottom",
@@ -433,8 +435,12 @@ def plot_sweep_trajectories(result: SweepResult, path: str | Path) -> Path:
     # shared limits (the axes are shared): range from 0, drop increasing downwards
     ax0: Axes = axes.flat[0]
     if xs:
-        xlo, xhi = _pad(min(0.0, *(float(a.min()) for a in xs)), max(float(a.max()) for a in xs), 0.05)
-        dlo, dhi = _pad(min(0.0, *(float(a.min()) for a in ds)), max(float(a.max()) for a in ds), 0.04)
+        xlo, xhi = _pad(
+            min(0.0, *(float(a.min()) for a in xs)), max(float(a.max()) for a in xs), 0.05
+        )
+        dlo, dhi = _pad(
+            min(0.0, *(float(a.min()) for a in ds)), max(float(a.max()) for a in ds), 0.04
+        )
         ax0.set_xlim(xlo, xhi)
         ax0.set_ylim(dhi, dlo)
     else:
@@ -551,10 +557,11 @@ def _panel_metric(
     rows: dict[tuple[int, ...], dict],
     x_key: str,
     metric: str,
-) -> bool:
+) -> tuple[list[Line2D], bool]:
     """Draw ``metric`` against ``x_key``, a line per combination of the other axes.
 
-    Returns whether any case lacks a release point (drawn as an open marker).
+    Returns legend handles of the lines and whether any case drawn lacks a release
+    point (drawn as an open marker).
     """
     x_axis = keys.index(x_key)
     other = [k for k in keys if k != x_key]
@@ -565,7 +572,7 @@ def _panel_metric(
     values = result.grid(metric)
     order = np.argsort(xv)
     any_open = False
-    drawn = False
+    handles: list[Line2D] = []
     for ci, combo in enumerate(combos):
         idx: list[Any] = [0] * len(shape)
         for a, v in zip(other_axes, combo, strict=True):
@@ -578,13 +585,15 @@ def _panel_metric(
             released[j] = bool(rows[tuple(idx)].get("release_found"))
         xs, ys, rel = xv[order], yv[order], released[order]
         ok = np.isfinite(ys)
-        if not ok.any():
-            continue
-        drawn = True
         color = colors[ci]
         label = _combo_label(other, [result.axes[k][i] for k, i in zip(other, combo, strict=True)])
+        handles.append(
+            Line2D([], [], color=color, linewidth=1.6, marker="o", markersize=6, label=label)
+        )
+        if not ok.any():
+            continue
         # NaN (no stabilisation point) breaks the line: those cases are omitted
-        ax.plot(xs, ys, color=color, linewidth=1.6, label=label or None, zorder=3)
+        ax.plot(xs, ys, color=color, linewidth=1.6, zorder=3)
         ax.plot(
             xs[ok & rel],
             ys[ok & rel],
@@ -614,7 +623,7 @@ def _panel_metric(
     title = _METRICS.get(metric, (metric, metric))[1]
     ax.set_title(f"{title} against {_axis_label(x_key).split(' (')[0]}", fontsize=11)
     ax.grid(True, alpha=0.3)
-    if not drawn:
+    if not np.isfinite(values).any():
         ax.text(
             0.5,
             0.5,
@@ -624,9 +633,36 @@ def _panel_metric(
             va="center",
             color="0.4",
         )
-    elif other:
-        ax.legend(fontsize=8, loc="best", ncols=2 if len(combos) > 5 else 1)
-    return any_open
+    return (handles if other else []), any_open
+
+
+def _marker_handles(any_open: bool) -> list[Line2D]:
+    marks = [
+        Line2D(
+            [],
+            [],
+            marker="o",
+            markersize=6,
+            color="0.4",
+            linestyle="none",
+            label="release point found",
+        )
+    ]
+    if any_open:
+        marks.append(
+            Line2D(
+                [],
+                [],
+                marker="o",
+                markersize=7,
+                markerfacecolor="white",
+                markeredgecolor="0.4",
+                markeredgewidth=1.6,
+                linestyle="none",
+                label="no release point",
+            )
+        )
+    return marks
 
 
 def plot_sweep_metrics(result: SweepResult, path: str | Path) -> Path:
@@ -658,26 +694,42 @@ def plot_sweep_metrics(result: SweepResult, path: str | Path) -> Path:
 
     fig = _new_figure()
     axes = fig.subplots(2, 2, squeeze=False)
-    any_open = False
-    for ax, (x_key, metric) in zip(axes.flat, _metric_panels(keys), strict=True):
-        any_open |= _panel_metric(ax, result, keys, shape, rows, x_key, metric)
+    panels = _metric_panels(keys)
+    drawn = [
+        _panel_metric(ax, result, keys, shape, rows, x_key, metric)
+        for ax, (x_key, metric) in zip(axes.flat, panels, strict=True)
+    ]
+    any_open = any(o for _h, o in drawn)
+    # one legend per row, right of the row: the lines of its panels (same x key)
+    for r in range(2):
+        handles = drawn[2 * r + 1][0] or drawn[2 * r][0]
+        others = [k for k in keys if k != panels[2 * r + 1][0]]
+        if not handles and not any_open:
+            continue
+        handles = handles + _marker_handles(any_open)
+        axes[r, 1].legend(
+            handles=handles,
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            borderaxespad=0.0,
+            fontsize=9,
+            title=" x ".join(_axis_label(k) for k in others) if others else None,
+            title_fontsize=9,
+        )
 
     missing = [
         _combo_label(keys, [result.axes[k][i] for k, i in zip(keys, case, strict=True)])
         for case, row in rows.items()
         if _number(row, "stabilization_time") is None
     ]
-    footer = []
-    if any_open:
-        footer.append("open marker: stabilised but no release point")
     if missing:
-        shown = "; ".join(missing[:8]) + (f"; ... ({len(missing)} in all)" if len(missing) > 8 else "")
-        footer.append(f"omitted, no stabilisation point: {shown}")
-    if footer:
+        shown = "; ".join(missing[:8])
+        if len(missing) > 8:
+            shown += f"; ... ({len(missing)} in all)"
         fig.text(
             0.5,
             0.0,
-            textwrap.fill("  |  ".join(footer), width=150),
+            textwrap.fill(f"omitted (no stabilisation point): {shown}", width=150),
             ha="center",
             va="bottom",
             fontsize=9,
