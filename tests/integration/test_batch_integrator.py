@@ -19,7 +19,13 @@ from airdropsim.integrate import batch
 from airdropsim.integrate.solve import integrate
 from airdropsim.models import layout as L
 from airdropsim.models.params import pack_params
-from airdropsim.models.system import MODEL_NAMES, get_model, wind_params
+from airdropsim.models.system import (
+    MODEL_NAMES,
+    get_model,
+    uav_height,
+    uav_velocity,
+    wind_params,
+)
 from airdropsim.scenario.load import reference_scenario
 
 REL = 1e-6
@@ -79,8 +85,12 @@ def test_impact_agrees_with_solve_ivp(model, scenarios):
         miss = np.hypot(impact[j, 0] - ref[0], impact[j, 2] - ref[2])
         assert miss <= REL * rng, (VARIATIONS[j], miss / rng)
         assert abs(res.t_final[j] - raw.t[-1]) <= REL * raw.t[-1], VARIATIONS[j]
-        # the UAV really is at the ground at the returned state (event located to ~1e-12 s)
-        assert abs(impact[j, 1]) < 1e-8
+        # the UAV is at the ground in the returned state: height / descent speed, i.e. the
+        # error of the event time, below 1e-10 s (Brent to ~1e-12 s on the dense output)
+        h = uav_height(m, res.y_final[j], params[j])
+        vy = uav_velocity(m, res.y_final[j : j + 1], params[j])[0, 1]
+        assert abs(impact[j, 1] - h) < 1e-12
+        assert abs(h / vy) < 1e-10
         # essentially the same steps as scipy
         assert abs(res.nfev[j] - raw.nfev) <= 0.01 * raw.nfev, (res.nfev[j], raw.nfev)
 
@@ -133,9 +143,11 @@ def test_batch_composition_does_not_change_a_sample(model):
         alone = _run(model, y0[k : k + 1], p[k : k + 1], w[k : k + 1], output_dt=0.05)
         _assert_same(alone, 0, full, k)
     order = rng.permutation(8)
-    shuffled = _run(model, y0[order], p[order], w[order], output_dt=0.05, threads=2)
+    shuffled = _run(model, y0[order], p[order], w[order], output_dt=0.05)
+    serial = _run(model, y0[order], p[order], w[order], output_dt=0.05, threads=1)
     for i, k in enumerate(order):
         _assert_same(shuffled, i, full, k)
+        _assert_same(serial, i, full, k)
 
 
 @pytest.mark.parametrize("model", MODEL_NAMES)

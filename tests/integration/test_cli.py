@@ -185,3 +185,16 @@ def test_compare_writes_table_json_and_plot(tmp_path):
     models = {r["model"] for r in data["rows"]}
     assert models == {"multibody", "rigid", "pointmass"}
     assert (tmp_path / "c" / "model_comparison.png").exists()
+
+
+@pytest.mark.slow
+def test_study_paper_writes_report_with_every_statement(tmp_path):
+    out = tmp_path / "study"
+    proc = run("study", "paper", "--out", str(out), "--workers", "2")
+    assert proc.returncode == 0, proc.stderr
+    report = (out / "report.md").read_text()
+    for fragment in ("15.2", "59.3", "320-410", "38.7", "40 %", "< 5 %", "extreme regime"):
+        assert fragment in report, fragment
+    for model in ("multibody", "rigid", "pointmass"):
+        assert (out / model / "sweep.csv").exists()
+        assert (out / model / "sweep_trajectories.png").exists()

@@ -110,7 +110,7 @@ def derive_statements(mb: SweepResult) -> list[dict[str, Any]]:
         big = s[:, d_axis >= 1.0]
         sens[name] = float(np.nanmax(np.abs(big))) if np.isfinite(big).any() else None
     txt = ", ".join(
-        f"max |S| of {k} = {100 * v:.1f} %" if v is not None else f"{k}: no release points"
+        f"max abs(S) of {k} = {100 * v:.1f} %" if v is not None else f"{k}: no release points"
         for k, v in sens.items()
     )
     out.append(

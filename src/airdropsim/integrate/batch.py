@@ -25,6 +25,14 @@ Method
   Brent's method on the dense output to about 1e-12 s; the state returned is the dense
   output at that time.
 
+Per-sample status (:data:`STATUS_NAMES`): 0 ground contact, 1 ``t_end`` reached, 2
+failure, 3 ``max_steps`` exceeded.  A failure is a step-size underflow, a non-finite
+initial derivative, or an accepted state that is non-finite or exceeds ``blowup``
+(2e6, as ``solve.integrate``).  A trial step with a non-finite error is rejected with
+the smallest factor, as scipy does, so a sample that stays NaN fails by underflow
+after a few dozen cheap rejections; an exception inside a right-hand side (e.g. a
+singular mass matrix) counts as NaN.  Only that sample stops.
+
 Model dispatch
 --------------
 The right-hand side is chosen by an integer model id inside the compiled code
@@ -787,31 +795,33 @@ def integrate_batch(
         numba.set_num_threads(int(threads))
     try:
         start = time.perf_counter()
-        kernel(
-            MODEL_IDS[model_name],
-            y0s,
-            params,
-            wind_p,
-            float(tt0),
-            float(tdt),
-            table,
-            float(t0),
-            float(t_end),
-            float(rtol),
-            float(atol),
-            float(max_step),
-            int(max_steps),
-            float(blowup),
-            t_grid,
-            y_grid,
-            t_final,
-            y_final,
-            status,
-            nfev,
-            n_steps,
-            n_rejected,
-            n_grid,
-        )
+        # chunks of one sample balance the load: samples differ in cost
+        with numba.parallel_chunksize(1):
+            kernel(
+                MODEL_IDS[model_name],
+                y0s,
+                params,
+                wind_p,
+                float(tt0),
+                float(tdt),
+                table,
+                float(t0),
+                float(t_end),
+                float(rtol),
+                float(atol),
+                float(max_step),
+                int(max_steps),
+                float(blowup),
+                t_grid,
+                y_grid,
+                t_final,
+                y_final,
+                status,
+                nfev,
+                n_steps,
+                n_rejected,
+                n_grid,
+            )
         wall = time.perf_counter() - start
     finally:
         numba.set_num_threads(previous)

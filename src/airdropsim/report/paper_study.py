@@ -107,11 +107,14 @@ def write_paper_report(study: PaperStudy, out_dir: str | Path, *, title: str) ->
     for st in study.statements:
         lines.append(f"| {st['paper']} | {st['ours']} | {_verdict(st)} |")
     lines += ["", "### Where we disagree, and why", ""]
+    explained = set()
     for st in study.statements:
         verdict = _verdict(st)
         key = "drop_1.2" if st["id"] == "drop_0.6" else st["id"]
         if verdict in ("disagree", "partly", "see comment") and key in REASONS:
-            lines.append(f"- **{st['id']}** ({verdict}): {REASONS[key]}")
+            text = REASONS[key] if key not in explained else f"as for {key}."
+            explained.add(key)
+            lines.append(f"- **{st['id']}** ({verdict}): {text}")
     d = {r["diameter"]: r for r in mb.rows if r["horizontal_speed"] == 40.0}
     if 0.6 in d and 1.2 in d and d[1.2].get("stabilization_drop"):
         ratio = d[0.6]["stabilization_drop"] / d[1.2]["stabilization_drop"]
