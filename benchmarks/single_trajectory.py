@@ -1,7 +1,12 @@
 """Wall time of one 60-s reference descent per model (issue: "How fast").
 
 Prints, for each model, the median wall time over repeated runs after a warm-up
-(numba compilation excluded), the right-hand-side evaluations and the time of ground contact.
+(numba compilation excluded) and the right-hand-side evaluations, for two paths:
+
+* ``scipy``: ``solve.integrate``, the scipy ``solve_ivp`` RK45 path that
+  ``airdropsim simulate`` uses (output grid and ground event included);
+* ``compiled``: the numba Dormand-Prince RK45 of ``integrate/batch.py`` on one
+  sample (same tolerances, same ground event, final state only).
 
     python benchmarks/single_trajectory.py [--repeat N]
 """
@@ -12,9 +17,20 @@ import argparse
 import statistics
 import time
 
+from airdropsim.integrate.batch import integrate_scenarios
 from airdropsim.integrate.solve import integrate
 from airdropsim.models.system import MODEL_NAMES
 from airdropsim.scenario.load import reference_scenario
+
+
+def _median_time(fn, repeat):
+    fn()  # warm-up: compile or load the kernels
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
 
 
 def main() -> None:
@@ -23,17 +39,16 @@ def main() -> None:
     args = parser.parse_args()
     scenario = reference_scenario(["integrator.t_end=60"])
     print(f"reference descent: t_end = 60 s (ground contact stops earlier), repeat {args.repeat}")
-    print(f"{'model':>10} {'median [ms]':>12} {'min [ms]':>9} {'RHS calls':>10} {'t_stop [s]':>10}")
+    print(f"{'model':>10} {'path':>9} {'median [ms]':>12} {'RHS calls':>10} {'t_stop [s]':>10}")
     for name in MODEL_NAMES:
-        integrate(scenario, name)  # warm-up: compile / load kernels
-        times = []
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            raw = integrate(scenario, name)
-            times.append(time.perf_counter() - t0)
+        med, raw = _median_time(lambda name=name: integrate(scenario, name), args.repeat)
+        print(f"{name:>10} {'scipy':>9} {1e3 * med:12.2f} {raw.nfev:10d} {raw.t[-1]:10.2f}")
+        med, res = _median_time(
+            lambda name=name: integrate_scenarios([scenario], name, threads=1), args.repeat
+        )
         print(
-            f"{name:>10} {1e3 * statistics.median(times):12.2f} {1e3 * min(times):9.2f} "
-            f"{raw.nfev:10d} {raw.t[-1]:10.2f}"
+            f"{name:>10} {'compiled':>9} {1e3 * med:12.3f} {int(res.nfev[0]):10d} "
+            f"{float(res.t_final[0]):10.2f}"
         )
 
 
