@@ -13,7 +13,7 @@ from rich.console import Console
 
 from airdropsim.analysis.sweep import SweepError
 from airdropsim.integrate.solve import SimulationError
-from airdropsim.models.system import ModelError
+from airdropsim.models.system import MODEL_NAMES, ModelError
 from airdropsim.scenario.load import ScenarioError, load_scenario
 from airdropsim.scenario.schema import Scenario
 
@@ -35,6 +35,32 @@ SetOpt = Annotated[
     typer.Option("--set", help="override a scenario key: dotted.key=value (repeatable)"),
 ]
 OutOpt = Annotated[Path, typer.Option("--out", help="output directory")]
+ModelOpt = Annotated[str, typer.Option("--model", help=f"model fidelity: {', '.join(MODEL_NAMES)}")]
+
+COMPILE_NOTE = "running (the first run compiles the numba kernels, ~20-40 s; later runs reuse them)"
+
+#: The typer application; command modules register their commands on it.
+app = typer.Typer(
+    name="airdropsim",
+    help="Trajectory simulation of parachute airdrops of tube-launched UAVs.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def progress_bar(label: str):
+    """A rich progress bar on stderr (samples done, rate, ETA)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    return Progress(
+        f"[bold]{label}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+    )
 
 
 class InputError(ValueError):

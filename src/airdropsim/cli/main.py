@@ -13,13 +13,16 @@ from airdropsim.analysis.descent import analyse_descent
 from airdropsim.analysis.paper_study import run_paper_study
 from airdropsim.analysis.sweep import parse_values, parse_vary, run_sweep, validate_axes
 from airdropsim.cli.common import (
+    COMPILE_NOTE,
+    ModelOpt,
     OutOpt,
     ScenarioArg,
     SetOpt,
+    app,
     console,
-    err_console,
     guarded,
     note,
+    progress_bar,
     scenario_from,
 )
 from airdropsim.integrate.solve import simulate as run_simulation
@@ -27,20 +30,6 @@ from airdropsim.models.system import MODEL_NAMES, get_model
 from airdropsim.report.outputs import write_comparison, write_simulation, write_sweep
 from airdropsim.report.paper_study import write_paper_report
 from airdropsim.scenario.load import example_toml
-
-app = typer.Typer(
-    name="airdropsim",
-    help="Trajectory simulation of parachute airdrops of tube-launched UAVs.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-)
-
-ModelOpt = Annotated[str, typer.Option("--model", help=f"model fidelity: {', '.join(MODEL_NAMES)}")]
-
-_COMPILE_NOTE = (
-    "running (the first run compiles the numba kernels, ~20-40 s; later runs reuse them)"
-)
 
 
 @app.command()
@@ -62,7 +51,7 @@ def simulate(
     """Simulate the descent and write trajectory.csv, summary.json and trajectory.png."""
     get_model(model)
     s = scenario_from(scenario, set_)
-    note(_COMPILE_NOTE)
+    note(COMPILE_NOTE)
     traj = run_simulation(s, model)
     paths = write_simulation(traj, out, analysis=analyse_descent(traj, s))
     sm = traj.summary
@@ -86,7 +75,7 @@ def demo(
 ) -> None:
     """Run the reference case (40 m/s, D = 1.0 m) with all three models and compare."""
     s = scenario_from(None, set_)
-    note(_COMPILE_NOTE)
+    note(COMPILE_NOTE)
     table = Table(
         title=(
             f"airdropsim demo: {s.deployment.horizontal_speed:g} m/s, "
@@ -140,7 +129,7 @@ def release(
     """
     get_model(model)
     s = scenario_from(scenario, set_)
-    note(_COMPILE_NOTE)
+    note(COMPILE_NOTE)
     traj = run_simulation(s, model)
     result = analyse_descent(traj, s).to_dict()
     out.mkdir(parents=True, exist_ok=True)
@@ -186,20 +175,6 @@ def release(
     console.print(f"wrote {path}")
 
 
-def _progress(label: str):
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
-
-    progress = Progress(
-        f"[bold]{label}",
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeRemainingColumn(),
-        console=err_console,
-        transient=True,
-    )
-    return progress
-
-
 @app.command()
 @guarded
 def sweep(
@@ -230,8 +205,8 @@ def sweep(
         key, values = parse_vary(item)
         axes[key] = values
     validate_axes(s, axes)
-    note(_COMPILE_NOTE)
-    with _progress("sweep") as progress:
+    note(COMPILE_NOTE)
+    with progress_bar("sweep") as progress:
         task = progress.add_task("cases", total=None)
         result = run_sweep(
             s,
@@ -293,7 +268,7 @@ def compare(
 ) -> None:
     """Run multibody, rigid and pointmass on one case; differences at stabilisation and release."""
     s = scenario_from(scenario, set_)
-    note(_COMPILE_NOTE)
+    note(COMPILE_NOTE)
     result = compare_models(s)
     paths = write_comparison(result, out)
     table = Table(title="model comparison (differences from multibody)")
@@ -345,8 +320,8 @@ def study_paper(
 ) -> None:
     """The paper's 5 x 4 study with all three models; writes DIR/report.md."""
     s = scenario_from(scenario, set_)
-    note(_COMPILE_NOTE)
-    with _progress("study") as progress:
+    note(COMPILE_NOTE)
+    with progress_bar("study") as progress:
         task = progress.add_task("models", total=3)
         study = run_paper_study(
             s, workers=workers, progress=lambda done, total: progress.update(task, completed=done)
@@ -355,6 +330,10 @@ def study_paper(
     for st in study.statements:
         console.print(f"{st['id']:>15}: {st['ours']}", markup=False)
     console.print(f"wrote {path}")
+
+
+# Command modules register themselves on ``app`` when imported (one line each).
+# (none yet beyond this module)
 
 
 def run() -> None:
