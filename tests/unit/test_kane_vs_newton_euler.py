@@ -81,25 +81,27 @@ def test_rigid_matches_newton_euler():
 
 @pytest.mark.parametrize(
     ("index", "load"),
-    enumerate(
-        [
-            "g_x",
-            "g_y",
-            "g_z",
-            "f_uav_x",
-            "f_uav_y",
-            "f_uav_z",
-            "t_uav_x",
-            "t_uav_y",
-            "t_uav_z",
-            "t_bearing",
-            "f_chute_x",
-            "f_chute_y",
-            "f_chute_z",
-            "t_chute_x",
-            "t_chute_y",
-            "t_chute_z",
-        ]
+    list(
+        enumerate(
+            [
+                "g_x",
+                "g_y",
+                "g_z",
+                "f_uav_x",
+                "f_uav_y",
+                "f_uav_z",
+                "t_uav_x",
+                "t_uav_y",
+                "t_uav_z",
+                "t_bearing",
+                "f_chute_x",
+                "f_chute_y",
+                "f_chute_z",
+                "t_chute_x",
+                "t_chute_y",
+                "t_chute_z",
+            ]
+        )
     ),
 )
 def test_multibody_each_load_alone(index, load):
