@@ -26,7 +26,7 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     """Right-hand side of the rigid model; fills ``dydt``."""
     c_nb = np.empty((3, 3))
     quat_to_dcm(y[L.R_Q : L.R_Q + 4], c_nb)
-    v = y[L.R_V : L.R_V + 3]
+    v = y[L.R_V : L.R_V + 3].copy()  # contiguous for numba matmul
     w = y[L.R_W : L.R_W + 3]
     x_u = p[L.P_RB_X_UAV]
     x_c = p[L.P_RB_X_CANOPY]
