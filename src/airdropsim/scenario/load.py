@@ -163,7 +163,9 @@ def _emit(model: BaseModel, table: str, lines: list[str]) -> None:
             continue
         extra = field.json_schema_extra or {}
         unit = extra.get("unit", "-") if isinstance(extra, dict) else "-"
-        lines.append(f"{name} = {_toml_value(value)}  # [{unit}] {field.description}")
+        source = extra.get("source", "") if isinstance(extra, dict) else ""
+        note = f"; source: {source}" if source else ""
+        lines.append(f"{name} = {_toml_value(value)}  # [{unit}] {field.description}{note}")
     for name, value in subtables:
         _emit(value, f"{table}.{name}" if table else name, lines)
 

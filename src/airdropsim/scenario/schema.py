@@ -28,9 +28,13 @@ __all__ = [
 ]
 
 
-def _f(default: Any, unit: str, description: str, **bounds: Any) -> Any:
-    """A field with a unit and a description (both shown by ``airdropsim example``)."""
-    return Field(default, description=description, json_schema_extra={"unit": unit}, **bounds)
+def _f(default: Any, unit: str, description: str, source: str = "", **bounds: Any) -> Any:
+    """A field with a unit, a description and the source of its default value.
+
+    All three are printed by ``airdropsim example``.
+    """
+    extra = {"unit": unit, "source": source} if source else {"unit": unit}
+    return Field(default, description=description, json_schema_extra=extra, **bounds)
 
 
 class _Model(BaseModel):
@@ -89,14 +93,17 @@ class UavFoldedAero(_Model):
 class Uav(_Model):
     """The UAV in its folded, tube-launched configuration."""
 
-    mass: float = _f(5.6, "kg", "UAV mass", gt=0, le=1e4)
+    mass: float = _f(
+        5.6, "kg", "UAV mass", "MODEL.md 7 (a ~5.5 kg tube-launched UAV)", gt=0, le=1e4
+    )
     inertia: tuple[float, float, float] = _f(
         (0.0101, 0.385, 0.385),
         "kg m^2",
         "principal inertia (Ixx about the long axis, Iyy, Izz) about the mass centre",
+        "uniform solid cylinder of 5.6 kg, 0.9 m x 0.12 m",
     )
-    length: float = _f(0.9, "m", "body length", gt=0, le=50)
-    diameter: float = _f(0.12, "m", "body diameter", gt=0, le=5)
+    length: float = _f(0.9, "m", "body length", "MODEL.md 7", gt=0, le=50)
+    diameter: float = _f(0.12, "m", "body diameter", "MODEL.md 7", gt=0, le=5)
     aero: UavFoldedAero = Field(default_factory=UavFoldedAero, description="folded aerodynamics")
 
     @field_validator("inertia")
@@ -111,7 +118,7 @@ class Uav(_Model):
 class Bearing(_Model):
     """Link bearing: a swivel on the UAV's long axis carrying the riser."""
 
-    mass: float = _f(0.06, "kg", "bearing mass", gt=0, le=100)
+    mass: float = _f(0.06, "kg", "bearing mass", "estimate: small metal swivel", gt=0, le=100)
     inertia_axial: float = _f(1.2e-5, "kg m^2", "inertia about the UAV axis", gt=0, le=10)
     inertia_transverse: float = _f(1.0e-5, "kg m^2", "transverse inertia", gt=0, le=10)
     offset: float = _f(
@@ -257,7 +264,14 @@ class Parachute(_Model):
     drag_coefficient: float = _f(
         0.85, "-", "C_D0 on S0 (small-UAV wind tunnel, Vu Dinh Quy et al. 2021)", gt=0, le=3
     )
-    mass: float = _f(0.10, "kg", "canopy, lines and risers mass", gt=0, le=1000)
+    mass: float = _f(
+        0.10,
+        "kg",
+        "canopy, lines and risers mass",
+        "fabric 40 g/m2 (MIL-C-44378, REFERENCE-DATA 4) on S0 = 0.79 m2, plus ~0.07 kg lines",
+        gt=0,
+        le=1000,
+    )
     riser_length: float = _f(
         1.2, "m", "joint to the lines' confluence (Ls/D0 = 1.2, Widmark-Kaue)", ge=0, le=100
     )
@@ -324,11 +338,25 @@ class Wind(_Model):
 class Deployment(_Model):
     """State at ejection from the carrier (canopy inflated, as the paper's hand-off)."""
 
-    altitude: float = _f(500.0, "m", "ejection altitude above ground", gt=0, le=20000)
-    horizontal_speed: float = _f(40.0, "m/s", "speed along track (+x)", ge=0, le=150)
+    altitude: float = _f(
+        500.0,
+        "m",
+        "ejection altitude above ground",
+        "paper: ~500 m operating altitude",
+        gt=0,
+        le=20000,
+    )
+    horizontal_speed: float = _f(
+        40.0, "m/s", "speed along track (+x)", "paper reference case, 30-50 m/s", ge=0, le=150
+    )
     cross_track_speed: float = _f(0.0, "m/s", "speed along +z", ge=-50, le=50)
     descent_rate: float = _f(
-        10.0, "m/s", "vertical speed, downward positive (ejection)", ge=-50, le=100
+        10.0,
+        "m/s",
+        "vertical speed, downward positive (ejection)",
+        "paper: compressed-air ejection at ~10 m/s",
+        ge=-50,
+        le=100,
     )
     pitch: float = _f(0.0, "deg", "UAV pitch (nose up positive; -90 nose down)", ge=-90, le=90)
     yaw: float = _f(0.0, "deg", "UAV yaw (after pitch, about the body y axis)", ge=-180, le=180)
