@@ -59,7 +59,8 @@ def _value(path: str):
     lo, hi = _bounds(path)
     # log-uniform for wide positive ranges, uniform otherwise
     if lo > 0 and hi / lo > 100:
-        return st.floats(math.log(lo), math.log(hi)).map(math.exp)
+        # exp(log(hi)) can round above hi: clamp into the closed bounds
+        return st.floats(math.log(lo), math.log(hi)).map(lambda v: min(max(math.exp(v), lo), hi))
     return st.floats(lo, hi)
 
 
