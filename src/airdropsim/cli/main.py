@@ -25,6 +25,17 @@ from airdropsim.cli.common import (
     progress_bar,
     scenario_from,
 )
+from airdropsim.cli.validation import (
+    AlignOpt,
+    EventTimeOpt,
+    MaxGapOpt,
+    ModelsOpt,
+    OriginOpt,
+    ReferenceOpt,
+    compare_with_reference,
+    reject_reference_options,
+    selected_models,
+)
 from airdropsim.integrate.solve import simulate as run_simulation
 from airdropsim.models.system import MODEL_NAMES, get_model
 from airdropsim.report.outputs import write_comparison, write_simulation, write_sweep
@@ -47,10 +58,41 @@ def simulate(
     model: ModelOpt = "multibody",
     out: OutOpt = Path("airdropsim-out"),
     set_: SetOpt = None,
+    sample: Annotated[
+        int | None,
+        typer.Option(
+            "--sample",
+            help="rerun Monte Carlo sample K of the scenario's [dispersion] (with --seed): "
+            "its samples.csv row, in DIR/sample.json",
+        ),
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Monte Carlo seed (with --sample)")] = 0,
+    mission: Annotated[
+        bool,
+        typer.Option(
+            "--mission",
+            help="the whole airdrop: ejection, line stretch, inflation, descent, release, "
+            "wing deployment, pull-up, level flight (trajectory.csv gets a phase column)",
+        ),
+    ] = False,
 ) -> None:
-    """Simulate the descent and write trajectory.csv, summary.json and trajectory.png."""
+    """Simulate the descent and write trajectory.csv, summary.json and trajectory.png.
+
+    With --mission, simulate the whole airdrop phase by phase (mission.png); with
+    inflation.external_state set, the descent starts from that state.
+    """
     get_model(model)
     s = scenario_from(scenario, set_)
+    if sample is not None:
+        from airdropsim.cli.montecarlo import simulate_sample
+
+        simulate_sample(s, model, sample, seed, out)
+        return
+    if mission or s.inflation.external_state:
+        from airdropsim.cli.mission import simulate_external, simulate_mission
+
+        (simulate_mission if mission else simulate_external)(s, model, out)
+        return
     note(COMPILE_NOTE)
     traj = run_simulation(s, model)
     paths = write_simulation(traj, out, analysis=analyse_descent(traj, s))
@@ -265,11 +307,28 @@ def compare(
     scenario: ScenarioArg = None,
     out: OutOpt = Path("airdropsim-compare"),
     set_: SetOpt = None,
+    reference: ReferenceOpt = None,
+    model: ModelsOpt = None,
+    align: AlignOpt = "ejection",
+    event_time: EventTimeOpt = None,
+    origin: OriginOpt = "auto",
+    max_gap: MaxGapOpt = None,
 ) -> None:
-    """Run multibody, rigid and pointmass on one case; differences at stabilisation and release."""
+    """Run multibody, rigid and pointmass on one case; differences at stabilisation and release.
+
+    With --reference FILE, report each model's errors against a measured or external
+    trajectory instead (compare.json, reference_overlay.png; docs/validation.md).
+    """
+    if reference is not None:
+        compare_with_reference(
+            scenario, set_, reference, model, out, align, event_time, origin, max_gap
+        )
+        return
+    reject_reference_options(align, event_time, origin, max_gap)
+    models = selected_models(model)
     s = scenario_from(scenario, set_)
     note(COMPILE_NOTE)
-    result = compare_models(s)
+    result = compare_models(s, models)
     paths = write_comparison(result, out)
     table = Table(title="model comparison (differences from multibody)")
     for col in (
@@ -333,7 +392,9 @@ def study_paper(
 
 
 # Command modules register themselves on ``app`` when imported (one line each).
-# (none yet beyond this module)
+import airdropsim.cli.mission  # noqa: E402, F401  (simulate --mission; stability; carp)
+import airdropsim.cli.montecarlo  # noqa: E402, F401  (montecarlo)
+import airdropsim.cli.validation  # noqa: E402, F401  (fit-aero; compare --reference)
 
 
 def run() -> None:

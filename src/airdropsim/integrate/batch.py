@@ -26,9 +26,9 @@ Method
   output at that time.
 
 Per-sample status (:data:`STATUS_NAMES`): 0 ground contact, 1 ``t_end`` reached, 2
-failure, 3 ``max_steps`` exceeded.  A failure is a step-size underflow, a non-finite
-initial derivative, or an accepted state that is non-finite or exceeds ``blowup``
-(2e6, as ``solve.integrate``).  A trial step with a non-finite error is rejected with
+failure, 3 ``max_steps`` exceeded, 4 the release watch fired (below).  A failure is a
+step-size underflow, a non-finite initial derivative, or an accepted state that is
+non-finite or exceeds ``blowup`` (2e6, as ``solve.integrate``).  A trial step with a non-finite error is rejected with
 the smallest factor, as scipy does, so a sample that stays NaN fails by underflow
 after a few dozen cheap rejections; an exception inside a right-hand side (e.g. a
 singular mass matrix) counts as NaN.  Only that sample stops.
@@ -41,6 +41,24 @@ or closing over it in a per-model factory, compiles just as well but numba canno
 cache either (the cache key holds the dispatcher's identity, new in every process), so
 every new process would pay the full compilation again; the id switch caches with
 ``cache=True`` and costs nothing measurable at run time.
+
+Per-sample start and end times
+    Without an output grid, ``t0`` and ``t_end`` may be arrays, one value per sample
+    (the Monte Carlo engine continues every sample from its own release or cut time).
+
+Release watch (optional)
+    With ``release_watch`` (one row of :data:`WATCH_SIZE` thresholds per sample, in the
+    order of the ``W_*`` constants) every output row is tested against the paper's
+    release criteria (``|pitch - hanging| < pitch_max``, ``vx < vx_max``,
+    ``|vz| <= vz_max``, ``dr_min <= descent_rate <= dr_max``, held for ``dwell``), on the
+    UAV mass centre's ground velocity and the Z-Y-X output pitch, as
+    ``analysis/release.py`` evaluates them.  The first row at which they hold stops the
+    sample with status 4: ``t_final`` is that row's time, ``y_final`` its state, and the
+    rows up to it are filled.  The watch is only a stopping rule: every threshold is
+    tightened by :data:`WATCH_MARGIN` (and the dwell lengthened by a relative 1e-9), so
+    it fires at or after the row that ``analysis.release.find_release`` picks from the
+    same rows, never before; the caller runs that detector on the rows.  The rows and the
+    steps before the stop are those of the run without a watch, bit for bit.
 
 The first call in a fresh environment compiles the integrator (tens of seconds); later
 processes load it from numba's on-disk cache.
@@ -70,6 +88,8 @@ __all__ = [
     "STATUS_MAX_STEPS",
     "STATUS_NAMES",
     "STATUS_T_END",
+    "STATUS_WATCH",
+    "WATCH_SIZE",
     "BatchResult",
     "integrate_batch",
     "integrate_scenarios",
@@ -87,12 +107,26 @@ STATUS_GROUND = 0  # ground contact (terminal event)
 STATUS_T_END = 1  # reached t_end in the air
 STATUS_FAILED = 2  # step-size underflow, non-finite state or blow-up
 STATUS_MAX_STEPS = 3  # max_steps accepted steps without finishing
+STATUS_WATCH = 4  # the release watch fired on an output row
 STATUS_NAMES = {
     STATUS_GROUND: "ground",
     STATUS_T_END: "t_end",
     STATUS_FAILED: "failed",
     STATUS_MAX_STEPS: "max_steps",
+    STATUS_WATCH: "watch",
 }
+
+# --- release watch thresholds (one row per sample; see the module docstring) ---------
+W_PITCH_MAX = 0  # |pitch - hanging pitch| < this, deg
+W_HANGING = 1  # hanging pitch, deg
+W_VX_MAX = 2  # along-track speed vx < this, m/s
+W_VZ_MAX = 3  # |cross-track speed vz| <= this, m/s
+W_DR_MIN = 4  # descent rate >= this, m/s
+W_DR_MAX = 5  # descent rate <= this, m/s
+W_DWELL = 6  # all criteria held this long, s
+WATCH_SIZE = 7
+#: every watch threshold is tightened by this (deg, m/s): the watch never fires early
+WATCH_MARGIN = 1e-9
 
 #: A state magnitude above this is a blow-up (as ``solve.RUNAWAY_SPEED * 1e3``).
 BLOWUP = 2.0e6
@@ -177,6 +211,41 @@ def _uav_height(model_id, y, p, dcm):
         return y[L.M_R + 1]
     quat_to_dcm(y[L.R_Q : L.R_Q + 4], dcm)
     return y[L.R_R_CM + 1] + p[L.P_RB_X_UAV] * dcm[1, 0]
+
+
+@numba.njit(cache=True, nogil=True)
+def _watch_holds(model_id, y, p, watch, dcm):
+    """Whether the (tightened) release criteria hold at state ``y`` (module docstring)."""
+    if model_id == POINTMASS:
+        vx = y[L.M_V]
+        vy = y[L.M_V + 1]
+        vz = y[L.M_V + 2]
+        pitch = math.atan2(vy, vx)  # the point mass points along its velocity
+    else:
+        if model_id == MULTIBODY:
+            quat_to_dcm(y[L.S_Q_UAV : L.S_Q_UAV + 4], dcm)
+            bx = y[L.S_V_UAV]
+            by = y[L.S_V_UAV + 1]
+            bz = y[L.S_V_UAV + 2]
+        else:  # rigid: velocity of the UAV point, v + w x (x_uav, 0, 0)
+            quat_to_dcm(y[L.R_Q : L.R_Q + 4], dcm)
+            x_u = p[L.P_RB_X_UAV]
+            bx = y[L.R_V]
+            by = y[L.R_V + 1] + y[L.R_W + 2] * x_u
+            bz = y[L.R_V + 2] - y[L.R_W + 1] * x_u
+        vx = dcm[0, 0] * bx + dcm[0, 1] * by + dcm[0, 2] * bz
+        vy = dcm[1, 0] * bx + dcm[1, 1] * by + dcm[1, 2] * bz
+        vz = dcm[2, 0] * bx + dcm[2, 1] * by + dcm[2, 2] * bz
+        pitch = math.atan2(dcm[1, 0], dcm[0, 0])
+    deviation = math.degrees(pitch) - watch[W_HANGING]
+    m = WATCH_MARGIN
+    return (
+        abs(deviation) < watch[W_PITCH_MAX] - m
+        and vx < watch[W_VX_MAX] - m
+        and abs(vz) <= watch[W_VZ_MAX] - m
+        and -vy >= watch[W_DR_MIN] + m
+        and -vy <= watch[W_DR_MAX] - m
+    )
 
 
 @numba.njit(cache=True, nogil=True)
@@ -352,9 +421,11 @@ def _integrate_one(
     t_grid,
     y_grid,
     y_final,
+    watch,
 ):
     """Integrate one sample; fill ``y_final`` and the rows of ``y_grid`` it reaches.
 
+    ``watch`` holds the release-watch thresholds (``WATCH_SIZE``), or is empty.
     Returns ``(t_final, status, nfev, n_steps, n_rejected, n_grid)`` where ``n_grid``
     is the number of leading output rows filled.
     """
@@ -381,9 +452,20 @@ def _integrate_one(
     n_rejected = 0
     i_grid = 0
     y_final[:] = y
+    watch_on = watch.shape[0] >= WATCH_SIZE
+    run_open = False  # the watch's current run of rows meeting all criteria
+    run_start = t0
+    dwell_needed = 0.0
+    if watch_on and watch[W_DWELL] > 0.0:
+        dwell_needed = watch[W_DWELL] + 1e-9 * max(1.0, watch[W_DWELL])
     if n_out > 0 and t_grid[0] == t0:
         y_grid[0, :] = y
         i_grid = 1
+        if watch_on and _watch_holds(model_id, y, p, watch, dcm):
+            run_open = True
+            run_start = t0
+            if dwell_needed == 0.0:
+                return t, STATUS_WATCH, nfev, n_steps, n_rejected, i_grid
 
     _rhs(model_id, t, y, p, wp, tt0, tdt, table, k1)
     nfev += 1
@@ -493,6 +575,17 @@ def _integrate_one(
                 theta = 1.0
             _dense_eval(y, r, theta, y_grid[i_grid])
             i_grid += 1
+            if watch_on:
+                t_row = t_grid[i_grid - 1]
+                if _watch_holds(model_id, y_grid[i_grid - 1], p, watch, dcm):
+                    if not run_open:
+                        run_open = True
+                        run_start = t_row
+                    if t_row - run_start >= dwell_needed:
+                        y_final[:] = y_grid[i_grid - 1]
+                        return t_row, STATUS_WATCH, nfev, n_steps, n_rejected, i_grid
+                else:
+                    run_open = False
         if ground:
             _dense_eval(y, r, (t_stop - t) / h, y_final)
             return t_stop, STATUS_GROUND, nfev, n_steps, n_rejected, i_grid
@@ -513,8 +606,8 @@ def _run_sample(
     tt0,
     tdt,
     table,
-    t0,
-    t_end,
+    t0s,
+    t_ends,
     rtol,
     atol,
     max_step,
@@ -529,6 +622,7 @@ def _run_sample(
     n_steps,
     n_rejected,
     n_grid,
+    watches,
 ):
     """Sample ``j`` of a batch, on private copies of its inputs."""
     res = _integrate_one(
@@ -539,8 +633,8 @@ def _run_sample(
         tt0,
         tdt,
         table,
-        t0,
-        t_end,
+        t0s[j],
+        t_ends[j],
         rtol,
         atol,
         max_step,
@@ -549,6 +643,7 @@ def _run_sample(
         t_grid,
         y_grid[j],
         y_final[j],
+        watches[j],
     )
     t_final[j] = res[0]
     status[j] = res[1]
@@ -567,8 +662,8 @@ def _integrate_parallel(
     tt0,
     tdt,
     table,
-    t0,
-    t_end,
+    t0s,
+    t_ends,
     rtol,
     atol,
     max_step,
@@ -583,6 +678,7 @@ def _integrate_parallel(
     n_steps,
     n_rejected,
     n_grid,
+    watches,
 ):
     for j in numba.prange(y0s.shape[0]):
         _run_sample(
@@ -594,8 +690,8 @@ def _integrate_parallel(
             tt0,
             tdt,
             table,
-            t0,
-            t_end,
+            t0s,
+            t_ends,
             rtol,
             atol,
             max_step,
@@ -610,6 +706,7 @@ def _integrate_parallel(
             n_steps,
             n_rejected,
             n_grid,
+            watches,
         )
 
 
@@ -622,8 +719,8 @@ def _integrate_serial(
     tt0,
     tdt,
     table,
-    t0,
-    t_end,
+    t0s,
+    t_ends,
     rtol,
     atol,
     max_step,
@@ -638,6 +735,7 @@ def _integrate_serial(
     n_steps,
     n_rejected,
     n_grid,
+    watches,
 ):
     for j in range(y0s.shape[0]):
         _run_sample(
@@ -649,8 +747,8 @@ def _integrate_serial(
             tt0,
             tdt,
             table,
-            t0,
-            t_end,
+            t0s,
+            t_ends,
             rtol,
             atol,
             max_step,
@@ -665,6 +763,7 @@ def _integrate_serial(
             n_steps,
             n_rejected,
             n_grid,
+            watches,
         )
 
 
@@ -719,8 +818,8 @@ def integrate_batch(
     y0s: np.ndarray,
     params: np.ndarray,
     wind_p: np.ndarray,
-    t0: float = 0.0,
-    t_end: float = 60.0,
+    t0: float | np.ndarray = 0.0,
+    t_end: float | np.ndarray = 60.0,
     rtol: float = 1e-6,
     atol: float = 1e-6,
     max_step: float = 1.0,
@@ -730,6 +829,8 @@ def integrate_batch(
     max_steps: int = 100_000,
     blowup: float = BLOWUP,
     threads: int | None = None,
+    release_watch: np.ndarray | None = None,
+    fill_nan: bool = True,
 ) -> BatchResult:
     """Integrate ``n`` independent samples of one model from ``t0`` to ground or ``t_end``.
 
@@ -741,7 +842,8 @@ def integrate_batch(
         Initial states (n, state), parameter vectors (n, ``layout.N_PARAMS``) and wind
         vectors (n, ``wind.N_WIND_PARAMS``); a 1-D ``params``/``wind_p`` is shared.
     t0, t_end
-        Start and (absolute) end time, s.
+        Start and (absolute) end time, s: scalars, or (without ``output_dt``) arrays of
+        one value per sample.
     rtol, atol, max_step
         As ``solve_ivp``: scalar tolerances and the largest step, s.
     turbulence
@@ -755,6 +857,14 @@ def integrate_batch(
         A state magnitude above this (or a non-finite state) is ``STATUS_FAILED``.
     threads
         Threads for the ``prange`` loop (default: numba's, i.e. all cores).
+    release_watch
+        Release-watch thresholds, (n, ``WATCH_SIZE``) or (``WATCH_SIZE``,) shared, in the
+        order of the ``W_*`` constants; needs ``output_dt``.  A sample stops with
+        ``STATUS_WATCH`` at the first output row meeting them (module docstring).
+    fill_nan
+        Fill the output rows a sample does not reach with NaN (default).  ``False``
+        leaves them undefined and saves writing the whole grid, for callers that read
+        only the first ``n_out[j]`` rows of each sample.
 
     The first call in a fresh environment compiles the integrator (tens of seconds; then
     cached on disk by numba).  Samples never interact: sample ``j`` gives the same bits
@@ -769,16 +879,28 @@ def integrate_batch(
     wind_p = _per_sample(wind_p, n, np.shape(wind_p)[-1], "wind_p")
     tt0, tdt, table = no_turbulence() if turbulence is None else turbulence
     table = np.ascontiguousarray(table, dtype=np.float64)
-    if not (t_end > t0):
+    per_sample_times = np.ndim(t0) > 0 or np.ndim(t_end) > 0
+    t0s = np.ascontiguousarray(np.broadcast_to(np.asarray(t0, dtype=np.float64), (n,)))
+    t_ends = np.ascontiguousarray(np.broadcast_to(np.asarray(t_end, dtype=np.float64), (n,)))
+    if not np.all(t_ends > t0s):
         raise ValueError("t_end must be greater than t0")
     if output_dt is not None:
+        if per_sample_times:
+            raise ValueError("an output grid needs one scalar t0 and t_end for the batch")
         if not output_dt > 0:
             raise ValueError("output_dt must be positive")
         n_out = int(math.floor((t_end - t0) / output_dt + 1e-9)) + 1
         t_grid = t0 + output_dt * np.arange(n_out)
     else:
         t_grid = np.empty(0)
-    y_grid = np.full((n, t_grid.shape[0], m.state_size), np.nan)
+    if release_watch is None:
+        watches = np.empty((n, 0))
+    else:
+        if output_dt is None:
+            raise ValueError("the release watch tests output rows: it needs output_dt")
+        watches = _per_sample(release_watch, n, WATCH_SIZE, "release_watch")
+    shape = (n, t_grid.shape[0], m.state_size)
+    y_grid = np.full(shape, np.nan) if fill_nan else np.empty(shape)
     t_final = np.empty(n)
     y_final = np.empty((n, m.state_size))
     status = np.empty(n, dtype=np.int64)
@@ -805,8 +927,8 @@ def integrate_batch(
                 float(tt0),
                 float(tdt),
                 table,
-                float(t0),
-                float(t_end),
+                t0s,
+                t_ends,
                 float(rtol),
                 float(atol),
                 float(max_step),
@@ -821,6 +943,7 @@ def integrate_batch(
                 n_steps,
                 n_rejected,
                 n_grid,
+                watches,
             )
         wall = time.perf_counter() - start
     finally:

@@ -24,6 +24,7 @@ from airdropsim.models.system import (
     attitude,
     get_model,
     no_turbulence,
+    turbulence_table,
     uav_height,
     uav_velocity,
     wind_params,
@@ -90,6 +91,10 @@ def integrate(
 ) -> RawSolution:
     """Integrate ``model`` for ``scenario``; return the raw states.
 
+    ``turbulence`` is a ``(t0, dt, table)`` triple; ``None`` builds the scenario's own
+    seeded table (``system.turbulence_table``; no table when ``wind.turbulence`` is
+    ``"none"``).
+
     Raises
     ------
     SimulationError
@@ -98,7 +103,11 @@ def integrate(
     m = get_model(model) if isinstance(model, str) else model
     p = pack_params(scenario) if params is None else params
     wp = wind_params(scenario)
-    turb = no_turbulence() if turbulence is None else turbulence
+    turb = (
+        turbulence_table(scenario, t0 + scenario.integrator.t_end)
+        if turbulence is None
+        else turbulence
+    )
     y_init = m.initial_state(scenario, p) if y0 is None else np.asarray(y0, dtype=float)
     ig = scenario.integrator
     fun = _rhs_closure(m, p, wp, turb, ig.max_rhs_evaluations)
@@ -196,14 +205,29 @@ def _payload_riser_force(m: Model, t, y, p, wp, turb) -> np.ndarray:
     return m_payload * (a - g)
 
 
-def simulate(scenario: Scenario, model: str = "multibody") -> Trajectory:
-    """Simulate the descent; return the trajectory with its output columns."""
+def simulate(
+    scenario: Scenario,
+    model: str = "multibody",
+    *,
+    y0: np.ndarray | None = None,
+    t0: float = 0.0,
+    turbulence: tuple[float, float, np.ndarray] | None = None,
+) -> Trajectory:
+    """Simulate the descent; return the trajectory with its output columns.
+
+    ``y0``/``t0`` start from an external state (default: the scenario's ejection);
+    ``turbulence`` as in :func:`integrate` (default: the scenario's seeded table).
+    """
     m = get_model(model)
     p = pack_params(scenario)
-    turb = no_turbulence()
+    turb = (
+        turbulence_table(scenario, t0 + scenario.integrator.t_end)
+        if turbulence is None
+        else turbulence
+    )
     wp = wind_params(scenario)
-    raw = integrate(scenario, m, params=p, turbulence=turb)
-    cols = output_columns(m, scenario, raw.t, raw.y, p)
+    raw = integrate(scenario, m, y0=y0, t0=t0, params=p, turbulence=turb)
+    cols = output_columns(m, scenario, raw.t, raw.y, p, turbulence=turb)
     # riser force on the output grid (the opening peak of an inflated start is at t0)
     riser = _riser_forces(m, raw.t, raw.y, p, wp, turb)
     cols["riser_force"] = riser
@@ -212,8 +236,11 @@ def simulate(scenario: Scenario, model: str = "multibody") -> Trajectory:
     return Trajectory(m.name, cols, summary)
 
 
-def output_columns(m: Model, scenario: Scenario, t, y, p) -> dict[str, np.ndarray]:
-    """Output columns (docs/outputs.md) from states ``y`` (n, size) at times ``t``."""
+def output_columns(m: Model, scenario: Scenario, t, y, p, turbulence=None) -> dict[str, np.ndarray]:
+    """Output columns (docs/outputs.md) from states ``y`` (n, size) at times ``t``.
+
+    ``turbulence`` (``(t0, dt, table)``, default none) enters the airspeed column.
+    """
     pos = m.positions(y, p)
     v = uav_velocity(m, y, p)
     att = attitude(m, y, pos, v)
@@ -223,7 +250,7 @@ def output_columns(m: Model, scenario: Scenario, t, y, p) -> dict[str, np.ndarra
     cols["vx"], cols["vy"], cols["vz"] = v[:, 0], v[:, 1], v[:, 2]
     cols["descent_rate"] = -v[:, 1]
     cols["speed"] = np.linalg.norm(v, axis=1)
-    cols["airspeed"] = np.linalg.norm(v - _wind_at_points(scenario, t, r), axis=1)
+    cols["airspeed"] = np.linalg.norm(v - _wind_at_points(scenario, t, r, turbulence), axis=1)
     cols["pitch"] = np.degrees(att["pitch"])
     cols["yaw"] = np.degrees(att["yaw"])
     cols["roll"] = np.degrees(att["roll"])
@@ -253,11 +280,11 @@ def output_columns(m: Model, scenario: Scenario, t, y, p) -> dict[str, np.ndarra
     return cols
 
 
-def _wind_at_points(scenario: Scenario, t, r) -> np.ndarray:
+def _wind_at_points(scenario: Scenario, t, r, turbulence=None) -> np.ndarray:
     from airdropsim.physics.wind import wind_at
 
     wp = wind_params(scenario)
-    t0, dt, table = no_turbulence()
+    t0, dt, table = no_turbulence() if turbulence is None else turbulence
     return np.array([wind_at(ti, ri[1], wp, t0, dt, table) for ti, ri in zip(t, r, strict=True)])
 
 

@@ -123,4 +123,11 @@ P_RB_X_CANOPY = PARAMS.add("rigid_x_canopy")  # canopy centre, m (negative: behi
 P_RB_I_AX = PARAMS.add("rigid_i_ax")  # composite inertia about the CM, kg m^2
 P_RB_I_TR = PARAMS.add("rigid_i_tr")
 P_M_TOTAL = PARAMS.add("m_total")
+# reduced-order inflation (physics/inflation.py): drag area and apparent mass scale with
+# a factor of time; a fill time <= 0 means a fully inflated canopy (factor 1)
+P_INFL_T0 = PARAMS.add("inflation_start")  # line-stretch time, s
+P_INFL_TF = PARAMS.add("inflation_fill_time")  # filling time t_f, s (<= 0: off)
+P_INFL_EXP = PARAMS.add("inflation_exponent")  # growth exponent j, -
+P_INFL_F0 = PARAMS.add("inflation_initial_fraction")  # drag-area fraction at t0, -
+P_INFL_MOMENTUM = PARAMS.add("inflation_added_mass_momentum")  # 1.0: apply -dm_a/dt v_rel
 N_PARAMS = PARAMS.size

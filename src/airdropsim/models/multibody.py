@@ -17,6 +17,7 @@ from airdropsim.models._generated.multibody_eom import dcm_uav_chute, mass_forci
 from airdropsim.physics.apparent_mass import apparent_inertia, apparent_mass
 from airdropsim.physics.atmosphere import isa_density
 from airdropsim.physics.canopy import canopy_loads, modal_accelerations
+from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.physics.rotation import quat_rate, quat_to_dcm
 from airdropsim.physics.uav_aero import folded_uav_loads
 from airdropsim.physics.wind import wind_at
@@ -38,6 +39,83 @@ def _cross(a, b, out):
 
 
 @numba.njit(cache=True, nogil=True)
+def _mv(a, x):
+    """``a @ x`` for a 3x3 ``a`` and a 3-vector ``x``, in plain loops.
+
+    numba sends ``@`` on small arrays to BLAS; at this size the call costs more than the
+    arithmetic (with these helpers and :func:`_solve_spd` the right-hand side takes about
+    half the time).
+    """
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = a[i, 0] * x[0] + a[i, 1] * x[1] + a[i, 2] * x[2]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _mtv(a, x):
+    """``a.T @ x`` for a 3x3 ``a`` and a 3-vector ``x``, in plain loops."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = a[0, i] * x[0] + a[1, i] * x[1] + a[2, i] * x[2]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _mm(a, b):
+    """``a @ b`` for 3x3 matrices, in plain loops."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _solve_spd(a, b):
+    """Solve ``a x = b`` for a symmetric positive-definite ``a`` (Cholesky, in place).
+
+    The mass matrix of the Kane equations is symmetric positive definite (a kinetic
+    energy metric), so a Cholesky factorisation replaces LAPACK's pivoted LU: it reads
+    the lower triangle of ``a`` only and overwrites it with the factor.  A matrix that
+    is not positive definite gives NaN (a failed sample, not an exception).
+    """
+    x = np.empty(b.shape[0])
+    _solve_spd_into(a, b, x)
+    return x
+
+
+@numba.njit(cache=True, nogil=True)
+def _solve_spd_into(a, b, x):
+    """:func:`_solve_spd` writing the solution into ``x`` (e.g. a slice of ``dydt``)."""
+    n = b.shape[0]
+    for j in range(n):
+        s = a[j, j]
+        for k in range(j):
+            s -= a[j, k] * a[j, k]
+        if not s > 0.0:
+            x[:] = np.nan
+            return
+        d = math.sqrt(s)
+        a[j, j] = d
+        for i in range(j + 1, n):
+            s = a[i, j]
+            for k in range(j):
+                s -= a[i, k] * a[j, k]
+            a[i, j] = s / d
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= a[i, k] * x[k]
+        x[i] = s / a[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= a[k, i] * x[k]
+        x[i] = s / a[i, i]
+
+
+@numba.njit(cache=True, nogil=True)
 def _normalised(e):
     n = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3])
     return e / n
@@ -45,15 +123,26 @@ def _normalised(e):
 
 @numba.njit(cache=True, nogil=True)
 def _frames(y):
-    """Direction cosines: ground<-UAV and ground<-chute, and the chute coords."""
-    c_nb = np.empty((3, 3))
+    """Direction cosines: ground<-UAV and ground<-chute, and the chute coords.
+
+    Written with few heap allocations (each costs about as much as a dozen flops in a
+    right-hand side of ~2 us); the arithmetic is that of ``_normalised`` and ``_mm``.
+    """
+    mats = np.empty((3, 3, 3))
+    c_nb = mats[0]
+    c_bc = mats[1]
+    c_nc = mats[2]
     quat_to_dcm(y[L.S_Q_UAV : L.S_Q_UAV + 4], c_nb)
     coords = np.empty(5)
     coords[0] = y[L.S_BEARING_ANGLE]
-    coords[1:5] = _normalised(y[L.S_Q_CHUTE : L.S_Q_CHUTE + 4])
-    c_bc = np.empty((3, 3))
+    e = y[L.S_Q_CHUTE : L.S_Q_CHUTE + 4]
+    n = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3])
+    for i in range(4):
+        coords[1 + i] = e[i] / n
     dcm_uav_chute(coords, c_bc)
-    c_nc = c_nb @ c_bc
+    for i in range(3):
+        for j in range(3):
+            c_nc[i, j] = c_nb[i, 0] * c_bc[0, j] + c_nb[i, 1] * c_bc[1, j] + c_nb[i, 2] * c_bc[2, j]
     return c_nb, c_nc, coords
 
 
@@ -66,16 +155,31 @@ def kinematics(y, p):
     joint (canopy centre), all in ground axes.
     """
     c_nb, c_nc, coords = _frames(y)
-    v_uav = c_nb @ y[L.S_V_UAV : L.S_V_UAV + 3]
-    w_b = c_nb @ y[L.S_W_UAV : L.S_W_UAV + 3]
-    w_c = w_b + y[L.S_BEARING_RATE] * c_nb[:, 0] + c_nc @ y[L.S_W_REL : L.S_W_REL + 3]
-    r_joint = -p[L.P_L_JOINT] * c_nb[:, 0]
-    r_can = -p[L.P_L_ADDED] * c_nc[:, 0]
-    tmp = np.empty(3)
-    _cross(w_b, r_joint, tmp)
-    v_joint = v_uav + tmp
-    _cross(w_c, r_can, tmp)
-    v_can = v_joint + tmp
+    vecs = np.empty((6, 3))  # one allocation for the six vectors returned
+    v_uav = vecs[0]
+    w_b = vecs[1]
+    w_c = vecs[2]
+    r_joint = vecs[3]
+    r_can = vecs[4]
+    v_can = vecs[5]
+    vb = y[L.S_V_UAV : L.S_V_UAV + 3]
+    wb = y[L.S_W_UAV : L.S_W_UAV + 3]
+    wr = y[L.S_W_REL : L.S_W_REL + 3]
+    rate = y[L.S_BEARING_RATE]
+    for i in range(3):
+        v_uav[i] = c_nb[i, 0] * vb[0] + c_nb[i, 1] * vb[1] + c_nb[i, 2] * vb[2]
+        w_b[i] = c_nb[i, 0] * wb[0] + c_nb[i, 1] * wb[1] + c_nb[i, 2] * wb[2]
+        w_rel = c_nc[i, 0] * wr[0] + c_nc[i, 1] * wr[1] + c_nc[i, 2] * wr[2]
+        w_c[i] = w_b[i] + rate * c_nb[i, 0] + w_rel
+        r_joint[i] = -p[L.P_L_JOINT] * c_nb[i, 0]
+        r_can[i] = -p[L.P_L_ADDED] * c_nc[i, 0]
+    # v_can = (v_uav + w_b x r_joint) + w_c x r_can
+    v_can[0] = v_uav[0] + (w_b[1] * r_joint[2] - w_b[2] * r_joint[1])
+    v_can[1] = v_uav[1] + (w_b[2] * r_joint[0] - w_b[0] * r_joint[2])
+    v_can[2] = v_uav[2] + (w_b[0] * r_joint[1] - w_b[1] * r_joint[0])
+    v_can[0] += w_c[1] * r_can[2] - w_c[2] * r_can[1]
+    v_can[1] += w_c[2] * r_can[0] - w_c[0] * r_can[2]
+    v_can[2] += w_c[0] * r_can[1] - w_c[1] * r_can[0]
     return c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can
 
 
@@ -93,10 +197,29 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     wind_u = wind_at(t, h_uav, wind_p, turb_t0, turb_dt, turb_table)
     wind_c = wind_at(t, h_can, wind_p, turb_t0, turb_dt, turb_table)
 
-    f_u = np.empty(3)
-    t_u = np.empty(3)
+    ws = np.empty(57)  # one allocation for the loads and the kernel inputs
+    f_u = ws[0:3]
+    t_u = ws[3:6]
+    f_c = ws[6:9]
+    t_c = ws[9:12]
+    f_modal = ws[12:18]
+    v_rel_u = ws[18:21]  # UAV velocity relative to the air, UAV axes
+    v_rel_c = ws[21:24]  # canopy-centre velocity relative to the air, chute axes
+    kp = ws[24 : 24 + L.N_KERNEL_PARAMS]
+    loads = ws[41:57]
+    for i in range(3):
+        v_rel_u[i] = (
+            c_nb[0, i] * (v_uav[0] - wind_u[0])
+            + c_nb[1, i] * (v_uav[1] - wind_u[1])
+            + c_nb[2, i] * (v_uav[2] - wind_u[2])
+        )
+        v_rel_c[i] = (
+            c_nc[0, i] * (v_can[0] - wind_c[0])
+            + c_nc[1, i] * (v_can[1] - wind_c[1])
+            + c_nc[2, i] * (v_can[2] - wind_c[2])
+        )
     folded_uav_loads(
-        c_nb.T @ (v_uav - wind_u),
+        v_rel_u,
         y[L.S_W_UAV : L.S_W_UAV + 3],
         rho_u,
         p[L.P_UAV_LENGTH],
@@ -110,16 +233,17 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
         f_u,
         t_u,
     )
-    f_c = np.empty(3)
-    t_c = np.empty(3)
-    f_modal = np.empty(6)
     q_m = y[L.S_MODE_Q : L.S_MODE_Q + 6]
     qd_m = y[L.S_MODE_QD : L.S_MODE_QD + 6]
     modes_on = p[L.P_MODES_ON] > 0.5
+    # reduced-order inflation: drag area f S0, apparent mass f^1.5 m_a (factor 1 when off)
+    f_infl, df_infl = inflation_factor(
+        t, p[L.P_INFL_T0], p[L.P_INFL_TF], p[L.P_INFL_EXP], p[L.P_INFL_F0]
+    )
     canopy_loads(
-        c_nc.T @ (v_can - wind_c),
+        v_rel_c,
         rho_c,
-        p[L.P_CH_AREA],
+        p[L.P_CH_AREA] * f_infl,
         p[L.P_CH_DIAMETER],
         p[L.P_CH_CD0],
         p[L.P_CH_CNA],
@@ -142,14 +266,18 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
         f_modal,
     )
 
-    kp = p[: L.N_KERNEL_PARAMS].copy()
+    kp[:] = p[: L.N_KERNEL_PARAMS]
     if p[L.P_CH_APPARENT] > 0.5:
         m_a = apparent_mass(rho_c, p[L.P_CH_DIAMETER], p[L.P_CH_POROSITY])
+        s_a, ds_a = apparent_mass_scale(f_infl, df_infl)
+        if ds_a != 0.0 and p[L.P_INFL_MOMENTUM] > 0.5:
+            for i in range(3):  # momentum of the air taken up, -dm_a/dt v_rel
+                f_c[i] -= (m_a * ds_a) * v_rel_c[i]
+        m_a *= s_a
         i_a_ax, i_a_tr = apparent_inertia(m_a, p[L.P_CH_DIAMETER], p[L.P_CH_AI_FACTOR])
         kp[L.P_M_ADDED] = m_a
         kp[L.P_I_ADDED_AX] = i_a_ax
         kp[L.P_I_ADDED_TR] = i_a_tr
-    loads = np.empty(16)
     g = p[L.P_GRAVITY]
     loads[0] = -g * c_nb[1, 0]
     loads[1] = -g * c_nb[1, 1]
@@ -159,21 +287,24 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     loads[9] = -p[L.P_BEARING_FRICTION] * y[L.S_BEARING_RATE]
     loads[10:13] = f_c
     loads[13:16] = t_c
-    mass = np.empty((10, 10))
-    forcing = np.empty(10)
+    mf = np.empty((11, 10))
+    mass = mf[:10]
+    forcing = mf[10]
     mass_forcing(coords, y[L.S_SPEEDS : L.S_SPEEDS + 10], kp, loads, mass, forcing)
-    udot = np.linalg.solve(mass, forcing)
+    _solve_spd_into(mass, forcing, dydt[L.S_SPEEDS : L.S_SPEEDS + 10])
 
     dydt[L.S_R_UAV : L.S_R_UAV + 3] = v_uav
-    qd = np.empty(4)
-    quat_rate(y[L.S_Q_UAV : L.S_Q_UAV + 4], y[L.S_W_UAV : L.S_W_UAV + 3], qd)
-    dydt[L.S_Q_UAV : L.S_Q_UAV + 4] = qd
+    quat_rate(
+        y[L.S_Q_UAV : L.S_Q_UAV + 4], y[L.S_W_UAV : L.S_W_UAV + 3], dydt[L.S_Q_UAV : L.S_Q_UAV + 4]
+    )
     dydt[L.S_BEARING_ANGLE] = y[L.S_BEARING_RATE]
-    quat_rate(y[L.S_Q_CHUTE : L.S_Q_CHUTE + 4], y[L.S_W_REL : L.S_W_REL + 3], qd)
-    dydt[L.S_Q_CHUTE : L.S_Q_CHUTE + 4] = qd
-    dydt[L.S_SPEEDS : L.S_SPEEDS + 10] = udot
+    quat_rate(
+        y[L.S_Q_CHUTE : L.S_Q_CHUTE + 4],
+        y[L.S_W_REL : L.S_W_REL + 3],
+        dydt[L.S_Q_CHUTE : L.S_Q_CHUTE + 4],
+    )
     dydt[L.S_MODE_Q : L.S_MODE_Q + 6] = qd_m
-    acc = np.empty(6)
+    acc = dydt[L.S_MODE_QD : L.S_MODE_QD + 6]
     if modes_on:
         modal_accelerations(
             q_m,
@@ -186,8 +317,7 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
         )
     else:
         acc[:] = 0.0
-    dydt[L.S_MODE_QD : L.S_MODE_QD + 6] = acc
-    return c_nc @ f_c, kp[L.P_M_ADDED]
+    return _mv(c_nc, f_c), kp[L.P_M_ADDED]
 
 
 @numba.njit(cache=True, nogil=True)

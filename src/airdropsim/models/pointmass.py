@@ -16,6 +16,7 @@ import numpy as np
 from airdropsim.models import layout as L
 from airdropsim.models.multibody import air_density
 from airdropsim.physics.apparent_mass import apparent_mass
+from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.physics.wind import wind_at
 
 
@@ -35,10 +36,21 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     v_rel = v - wind_at(t, h, wind_p, turb_t0, turb_dt, turb_table)
     speed = math.sqrt(v_rel[0] ** 2 + v_rel[1] ** 2 + v_rel[2] ** 2)
     m = p[L.P_M_TOTAL]
+    # reduced-order inflation: canopy drag area f S0, apparent mass f^1.5 m_a
+    f_infl, df_infl = inflation_factor(
+        t, p[L.P_INFL_T0], p[L.P_INFL_TF], p[L.P_INFL_EXP], p[L.P_INFL_F0]
+    )
+    cds = drag_area(p)
+    if f_infl != 1.0:
+        cds += (f_infl - 1.0) * p[L.P_CH_CD0] * p[L.P_CH_AREA]
+    f = -0.5 * rho * speed * cds * v_rel
     m_a = 0.0
     if p[L.P_CH_APPARENT] > 0.5:
         m_a = apparent_mass(rho, p[L.P_CH_DIAMETER], p[L.P_CH_POROSITY])
-    f = -0.5 * rho * speed * drag_area(p) * v_rel
+        s_a, ds_a = apparent_mass_scale(f_infl, df_infl)
+        if ds_a != 0.0 and p[L.P_INFL_MOMENTUM] > 0.5:
+            f -= (m_a * ds_a) * v_rel  # momentum of the air taken up, -dm_a/dt v_rel
+        m_a *= s_a
     dydt[L.M_R : L.M_R + 3] = v
     dydt[L.M_V : L.M_V + 3] = f / (m + m_a)
     dydt[L.M_V + 1] -= m * p[L.P_GRAVITY] / (m + m_a)

@@ -13,9 +13,10 @@ import numpy as np
 
 from airdropsim.models import layout as L
 from airdropsim.models._generated.rigid_eom import mass_forcing
-from airdropsim.models.multibody import _cross, air_density
+from airdropsim.models.multibody import _cross, _mtv, _mv, _solve_spd, air_density
 from airdropsim.physics.apparent_mass import apparent_inertia, apparent_mass
 from airdropsim.physics.canopy import canopy_loads
+from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.physics.rotation import quat_rate, quat_to_dcm
 from airdropsim.physics.uav_aero import folded_uav_loads
 from airdropsim.physics.wind import wind_at
@@ -35,8 +36,8 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     h_c = h_cm + x_c * c_nb[1, 0]
     rho_u = air_density(p, h_u)
     rho_c = air_density(p, h_c)
-    wind_u = c_nb.T @ wind_at(t, h_u, wind_p, turb_t0, turb_dt, turb_table)
-    wind_c = c_nb.T @ wind_at(t, h_c, wind_p, turb_t0, turb_dt, turb_table)
+    wind_u = _mtv(c_nb, wind_at(t, h_u, wind_p, turb_t0, turb_dt, turb_table))
+    wind_c = _mtv(c_nb, wind_at(t, h_c, wind_p, turb_t0, turb_dt, turb_table))
     r_u = np.zeros(3)
     r_u[0] = x_u
     r_c = np.zeros(3)
@@ -67,10 +68,14 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     t_c = np.empty(3)
     f_modal = np.empty(6)
     zeros6 = np.zeros(6)
+    # reduced-order inflation: drag area f S0, apparent mass f^1.5 m_a (factor 1 when off)
+    f_infl, df_infl = inflation_factor(
+        t, p[L.P_INFL_T0], p[L.P_INFL_TF], p[L.P_INFL_EXP], p[L.P_INFL_F0]
+    )
     canopy_loads(
         v_c - wind_c,
         rho_c,
-        p[L.P_CH_AREA],
+        p[L.P_CH_AREA] * f_infl,
         p[L.P_CH_DIAMETER],
         p[L.P_CH_CD0],
         p[L.P_CH_CNA],
@@ -102,6 +107,10 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     kp[6] = -x_c
     if p[L.P_CH_APPARENT] > 0.5:
         m_a = apparent_mass(rho_c, p[L.P_CH_DIAMETER], p[L.P_CH_POROSITY])
+        s_a, ds_a = apparent_mass_scale(f_infl, df_infl)
+        if ds_a != 0.0 and p[L.P_INFL_MOMENTUM] > 0.5:
+            f_c -= (m_a * ds_a) * (v_c - wind_c)  # momentum of the air taken up
+        m_a *= s_a
         i_a_ax, i_a_tr = apparent_inertia(m_a, p[L.P_CH_DIAMETER], p[L.P_CH_AI_FACTOR])
         kp[3] = m_a
         kp[4] = i_a_ax
@@ -121,13 +130,13 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     mass = np.empty((6, 6))
     forcing = np.empty(6)
     mass_forcing(np.zeros(1), y[L.R_V : L.R_V + 6], kp, loads, mass, forcing)
-    udot = np.linalg.solve(mass, forcing)
-    dydt[L.R_R_CM : L.R_R_CM + 3] = c_nb @ v
+    udot = _solve_spd(mass, forcing)  # M is symmetric positive definite
+    dydt[L.R_R_CM : L.R_R_CM + 3] = _mv(c_nb, v)
     qd = np.empty(4)
     quat_rate(y[L.R_Q : L.R_Q + 4], w, qd)
     dydt[L.R_Q : L.R_Q + 4] = qd
     dydt[L.R_V : L.R_V + 6] = udot
-    return c_nb @ f_c, kp[3]
+    return _mv(c_nb, f_c), kp[3]
 
 
 def positions(y: np.ndarray, p: np.ndarray) -> dict[str, np.ndarray]:

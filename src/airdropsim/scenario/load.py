@@ -144,6 +144,10 @@ def _toml_value(v: Any) -> str:
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, float):
         return repr(v)
+    if isinstance(v, BaseModel):  # e.g. a dispersion distribution: an inline table
+        v = v.model_dump(mode="json")
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
     return str(v)
 
 
@@ -156,10 +160,14 @@ def _emit(model: BaseModel, table: str, lines: list[str]) -> None:
             lines.append(f"# {d.strip()}".rstrip())
         lines.append(f"[{table}]")
     subtables = []
+    entry_tables = []  # dict-valued fields (the [dispersion] spec): a table of entries
     for name, field in cls.model_fields.items():
         value = getattr(model, name)
         if isinstance(value, BaseModel):
             subtables.append((name, value))
+            continue
+        if isinstance(value, dict):
+            entry_tables.append((name, field, value))
             continue
         extra = field.json_schema_extra or {}
         unit = extra.get("unit", "-") if isinstance(extra, dict) else "-"
@@ -168,6 +176,12 @@ def _emit(model: BaseModel, table: str, lines: list[str]) -> None:
         lines.append(f"{name} = {_toml_value(value)}  # [{unit}] {field.description}{note}")
     for name, value in subtables:
         _emit(value, f"{table}.{name}" if table else name, lines)
+    for name, field, value in entry_tables:
+        lines.append("")
+        lines.append(f"# {field.description}")
+        lines.append(f"[{f'{table}.{name}' if table else name}]")
+        for key, entry in value.items():
+            lines.append(f'"{key}" = {_toml_value(entry)}')
 
 
 def example_toml(scenario: Scenario | None = None) -> str:

@@ -12,15 +12,26 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from airdropsim.scenario.dispersion import (
+    REFERENCE_DISPERSION,
+    Distribution,
+    validate_dispersion,
+)
+from airdropsim.scenario.flight import FlightSpec
+from airdropsim.scenario.mission import Inflation, Mission, Site
+
 __all__ = [
     "Atmosphere",
     "Bearing",
     "CanopyModes",
     "Deployment",
+    "Inflation",
     "Integrator",
+    "Mission",
     "Parachute",
     "ReleaseCriteriaSpec",
     "Scenario",
+    "Site",
     "StabilizationSpec",
     "Uav",
     "UavFoldedAero",
@@ -319,13 +330,17 @@ class Atmosphere(_Model):
 
 
 class Wind(_Model):
-    """Steady wind, uniform with height; ``from_heading`` is meteorological.
+    """Wind: steady (sheared with height), Dryden turbulence and a discrete 1-cos gust.
 
-    Shear, turbulence and gusts exist in physics/wind.py and are not yet exposed in
-    the scenario.
+    from_heading is meteorological (where the wind comes from, clockwise from track +x
+    seen from above; 180 is a tailwind).  With shear, speed applies at reference_height.
+    Turbulence: MIL-F-8785C Dryden, seeded (turbulence_seed), frozen at one height and
+    airspeed (physics/wind.py; docs/mission.md).
     """
 
-    speed: float = _f(0.0, "m/s", "steady wind speed (uniform with height)", ge=0, le=60)
+    speed: float = _f(
+        0.0, "m/s", "steady wind speed (at reference_height when sheared)", ge=0, le=60
+    )
     from_heading: float = _f(
         0.0,
         "deg",
@@ -333,6 +348,85 @@ class Wind(_Model):
         ge=-360,
         le=360,
     )
+    shear: Literal["none", "power", "log"] = _f(
+        "none",
+        "-",
+        "height profile: 'none' (uniform), 'power' (h/h_ref)^a or 'log' ln(h/z0)/ln(h_ref/z0) "
+        "(MIL-F-8785C)",
+    )
+    shear_exponent: float = _f(
+        1.0 / 7.0,
+        "-",
+        "power-law exponent a (1/7 neutral; open water 0.10 ... city 0.40)",
+        ge=0,
+        le=1,
+    )
+    roughness_length: float = _f(
+        0.15 * 0.3048,
+        "m",
+        "log-law roughness z0 (MIL-F-8785C: 0.15 ft terminal phases, 2.0 ft others)",
+        gt=0,
+        le=10,
+    )
+    reference_height: float = _f(
+        10.0,
+        "m",
+        "height above ground at which speed applies (10 m anemometer; MIL-F-8785C 20 ft)",
+        gt=0,
+        le=1000,
+    )
+    turbulence: Literal["none", "light", "moderate", "severe"] = _f(
+        "none", "-", "Dryden turbulence severity (MIL-F-8785C): none, light, moderate, severe"
+    )
+    turbulence_seed: int = _f(0, "-", "seed of the turbulence noise (reproducible)", ge=0)
+    w20: float = _f(
+        0.0,
+        "m/s",
+        "wind speed at 20 ft for the low-altitude Dryden model; 0: the severity's 15/30/45 kt",
+        ge=0,
+        le=60,
+    )
+    turbulence_height: float = _f(
+        0.0,
+        "m",
+        "height above ground at which the Dryden scales and intensities are taken; "
+        "0: the ejection altitude",
+        ge=0,
+        le=20000,
+    )
+    turbulence_airspeed: float = _f(
+        0.0,
+        "m/s",
+        "speed through the frozen turbulence field (tau = L/V); 0: the steady descent rate",
+        ge=0,
+        le=300,
+    )
+    gust_amplitude: float = _f(0.0, "m/s", "peak speed of the 1-cos gust pulse", ge=0, le=60)
+    gust_start: float = _f(0.0, "s", "time after ejection at which the gust starts", ge=0, le=1e5)
+    gust_duration: float = _f(
+        0.0, "s", "duration of the 1-cos pulse (peak at half of it); 0: no gust", ge=0, le=1e4
+    )
+    gust_direction: tuple[float, float, float] = _f(
+        (1.0, 0.0, 0.0),
+        "-",
+        "ground-frame direction the gust air moves toward (x track, y up, z cross track)",
+    )
+
+    @field_validator("gust_direction")
+    @classmethod
+    def _direction_nonzero(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        if math.sqrt(sum(x * x for x in v)) < 1e-9:
+            raise ValueError("must be a non-zero vector")
+        return v
+
+    @model_validator(mode="after")
+    def _roughness_below_reference(self) -> Wind:
+        if self.roughness_length >= self.reference_height:
+            raise ValueError(
+                f"wind.roughness_length ({self.roughness_length:g} m) must be below "
+                f"wind.reference_height ({self.reference_height:g} m)"
+            )
+        return self
 
 
 class Deployment(_Model):
@@ -416,6 +510,16 @@ class ReleaseCriteriaSpec(_Model):
     hanging_pitch: float = _f(
         -90.0, "deg", "steady hanging pitch from which the deviation is measured", ge=-90, le=90
     )
+    mechanism_delay: float = _f(
+        0.2,
+        "s",
+        "from the first time the criteria hold to the UAV free of the riser (release "
+        "command, detection latency and cutter or hook actuation)",
+        "assumption: a servo-driven release hook opens in 0.1-0.3 s (a pyrotechnic cutter "
+        "in ~0.02 s), plus one 20 Hz navigation update",
+        ge=0,
+        le=10,
+    )
 
     @model_validator(mode="after")
     def _window(self) -> ReleaseCriteriaSpec:
@@ -456,6 +560,38 @@ class Scenario(_Model):
         default_factory=ReleaseCriteriaSpec, description="release criteria"
     )
     study: StudySpec = Field(default_factory=StudySpec, description="parametric-study settings")
+    inflation: Inflation = Field(
+        default_factory=Inflation,
+        description="canopy deployment and inflation (mission)",
+        json_schema_extra={"unit": "-"},
+    )
+    mission: Mission = Field(
+        default_factory=Mission,
+        description="mission phases and end point",
+        json_schema_extra={"unit": "-"},
+    )
+    site: Site = Field(
+        default_factory=Site,
+        description="geodetic origin (optional)",
+        json_schema_extra={"unit": "-"},
+    )
+    flight: FlightSpec = Field(
+        default_factory=FlightSpec,
+        description="UAV flight after release: wings, aerodynamics, propeller, pull-up law",
+        json_schema_extra={"unit": "-"},
+    )
+    # keep ``dispersion`` the last field: its validator checks the keys against the
+    # fields validated before it (scenario/dispersion.py)
+    dispersion: dict[str, Distribution] = Field(
+        default_factory=lambda: dict(REFERENCE_DISPERSION),
+        description="Monte Carlo dispersion: dotted.key = distribution (scenario/dispersion.py)",
+        json_schema_extra={"unit": "-"},
+    )
+
+    @field_validator("dispersion", mode="before")
+    @classmethod
+    def _dispersion(cls, v: Any, info: Any) -> dict[str, Any]:
+        return validate_dispersion(v, info.data)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict (round-trips through :meth:`from_dict`)."""

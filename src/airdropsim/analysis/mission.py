@@ -1,0 +1,182 @@
+"""What an engineer asks of a mission: the opening load, the release, the pull-up.
+
+* :func:`inflation_report` -- the peak opening (riser) force of the reduced-order
+  inflation against the Pflanz estimate ``F = (C_D S)0 q_s C_x X1`` (Knacke;
+  ``physics/inflation.py``), with the line-stretch and snatch numbers;
+* :func:`pullup_report` -- altitude loss, minimum altitude, peak load factor, time to
+  level flight and whether the pull-up succeeded;
+* :func:`analyse_mission` -- both, plus the phase table, as one JSON-ready object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from airdropsim.integrate.phases import PHASE_CODES, MissionResult
+from airdropsim.physics.inflation import (
+    ballistic_parameter,
+    pflanz_opening_force,
+    pflanz_x1,
+    pflanz_x1_knacke,
+)
+from airdropsim.scenario.schema import Scenario
+
+__all__ = ["MissionAnalysis", "analyse_mission", "inflation_report", "pullup_report"]
+
+#: The opening force is the largest riser force from line stretch to this many filling
+#: times after it (the peak of a finite-mass opening comes before or near full
+#: inflation; the swing that follows carries less load).
+OPENING_WINDOW_FILL_TIMES = 2.0
+
+
+def inflation_report(result: MissionResult) -> dict[str, Any] | None:
+    """Peak opening force and the Pflanz estimate, or None (no inflation simulated)."""
+    ev = result.events
+    if "line_stretch" not in ev or "inflation" not in ev:
+        return None
+    ls, infl = ev["line_stretch"], ev["inflation"]
+    traj = result.trajectory
+    t = traj["t"]
+    t_ls = ls["t"]
+    t_f = infl["fill_time"]
+    window = (t >= t_ls) & (t <= t_ls + max(OPENING_WINDOW_FILL_TIMES * t_f, 0.25))
+    phase = traj["phase"]
+    window &= (phase == PHASE_CODES["inflation"]) | (phase == PHASE_CODES["descent"])
+    out: dict[str, Any] = {
+        "model": infl["model"],
+        "t_line_stretch": t_ls,
+        "height_line_stretch": ls["height"],
+        "airspeed_line_stretch": ls["airspeed"],
+        "dynamic_pressure_line_stretch": ls["dynamic_pressure"],
+        "snatch_relative_speed": ls["relative_speed"],
+        "snatch_impulse": ls["snatch_impulse"],
+        "fill_time": t_f,
+        "growth_exponent": infl["growth_exponent"],
+    }
+    if np.any(window):
+        k = int(np.argmax(np.where(window, traj["riser_force"], -np.inf)))
+        out["peak_opening_force"] = float(traj["riser_force"][k])
+        out["peak_opening_force_time"] = float(t[k])
+        out["peak_opening_force_after_line_stretch"] = float(t[k] - t_ls)
+        out["peak_load_factor"] = float(np.max(traj["load_factor"][window]))
+    if infl["model"] == "reduced_order" and t_f > 0:
+        a = ballistic_parameter(
+            infl["system_mass"], infl["drag_area"], ls["density"], ls["airspeed"], t_f
+        )
+        x1, tau = pflanz_x1(a, infl["growth_exponent"])
+        cx = infl["opening_force_coefficient"]
+        pflanz = pflanz_opening_force(infl["drag_area"], ls["dynamic_pressure"], cx, x1)
+        out["pflanz"] = {
+            "ballistic_parameter_A": a,
+            "x1": x1,
+            "x1_knacke_digitized": pflanz_x1_knacke(a, infl["growth_exponent"]),
+            "peak_time_fraction": tau,
+            "cx": cx,
+            "force": pflanz,
+            "force_cx_1": pflanz / cx,
+            "formula": "F = (C_D S)0 q_s C_x X1, A = 2 m / ((C_D S)0 rho v_s t_f)",
+        }
+        if "peak_opening_force" in out:
+            out["pflanz"]["simulated_over_pflanz"] = out["peak_opening_force"] / pflanz
+    return out
+
+
+def pullup_report(result: MissionResult, scenario: Scenario) -> dict[str, Any] | None:
+    """Cut-to-level-flight metrics, or None when the riser was never cut.
+
+    The definitions of ``analysis/pullup.py``: altitude loss = height at the cut minus
+    the lowest height up to verified level flight; the load factor is the one along
+    the UAV's top axis (``normal_load_factor``); the time to level flight runs from the
+    cut to the start of the verified level interval.  Success: level flight reached, no
+    stall (angle of attack above the deployed lift maximum after the wings latched), a
+    load factor within ``flight.pullup.load_factor_limit`` and a lowest height above
+    ``flight.pullup.min_height``.
+    """
+    cut = result.events.get("cut")
+    if cut is None:
+        return None
+    traj = result.trajectory
+    t = traj["t"]
+    phase = traj["phase"]
+    t_cut = cut["t"]
+    level = result.phase("level_flight")
+    t_level_end = result.events.get("level_flight", {}).get("t_verified", np.inf)
+    upto = (t >= t_cut) & (t <= t_level_end) & (phase >= PHASE_CODES["wing_deployment"])
+    if not np.any(upto):
+        upto = t >= t_cut
+    flying = (phase >= PHASE_CODES["wing_deployment"]) & (phase <= PHASE_CODES["level_flight"])
+    pu = scenario.flight.pullup
+    latched = result.events.get("wings_latched", {}).get("t")
+    min_h = float(np.min(traj["y"][upto]))
+    peak_n = float(np.max(traj["normal_load_factor"][flying])) if np.any(flying) else None
+    after_latch = flying & (t >= latched) if latched is not None else np.zeros_like(flying)
+    max_alpha = float(np.max(traj["alpha"][after_latch])) if np.any(after_latch) else None
+    alpha_stall = result.events.get("alpha_stall")
+    reached = level is not None and result.outcome == "level_flight"
+    reasons = []
+    if not reached:
+        reasons.append(
+            {
+                "flight_model_unavailable": "no flight model (models/flight.py)",
+                "ground_impact": "ground impact before level flight",
+                "no_level_flight": result.events.get("pullup_reason", "no level flight"),
+            }.get(result.outcome, f"outcome {result.outcome}")
+        )
+    if max_alpha is not None and alpha_stall is not None and max_alpha > alpha_stall:
+        reasons.append(
+            f"stall: angle of attack {max_alpha:.1f} deg above the lift maximum "
+            f"{alpha_stall:.1f} deg"
+        )
+    if peak_n is not None and peak_n > pu.load_factor_limit:
+        reasons.append(f"load factor {peak_n:.2f} above the limit {pu.load_factor_limit:g}")
+    if min_h < pu.min_height:
+        reasons.append(f"lowest height {min_h:.1f} m below the safe minimum {pu.min_height:g} m")
+    return {
+        "cut_time": t_cut,
+        "cut_height": cut["height"],
+        "min_height": min_h,
+        "altitude_loss": cut["height"] - min_h,
+        "peak_load_factor": peak_n,
+        "load_factor_limit": pu.load_factor_limit,
+        "max_alpha": max_alpha,
+        "alpha_stall": alpha_stall,
+        "wings_latched_time": latched,
+        "level_flight_reached": reached,
+        "time_to_level_flight": (level.t_start - t_cut) if reached else None,
+        "level_flight_height": level.start["y"] if reached else None,
+        "level_flight_airspeed": level.start["airspeed"] if reached else None,
+        "min_safe_height": pu.min_height,
+        "success": not reasons,
+        "reasons": reasons,
+    }
+
+
+@dataclass(frozen=True)
+class MissionAnalysis:
+    """Phases, opening load and pull-up of one mission."""
+
+    outcome: str
+    phases: list[dict[str, Any]]
+    inflation: dict[str, Any] | None
+    pullup: dict[str, Any] | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "outcome": self.outcome,
+            "phase_order": [ph["name"] for ph in self.phases],
+            "inflation": self.inflation,
+            "pullup": self.pullup,
+        }
+
+
+def analyse_mission(result: MissionResult, scenario: Scenario) -> MissionAnalysis:
+    """The opening-load and pull-up reports of ``result``."""
+    return MissionAnalysis(
+        result.outcome,
+        [ph.to_dict() for ph in result.phases],
+        inflation_report(result),
+        pullup_report(result, scenario),
+    )

@@ -1,0 +1,284 @@
+"""Commands of the whole airdrop: ``simulate --mission``, ``stability`` and ``carp``.
+
+Each command parses its options, calls one library function and prints; the logic is
+in ``integrate/phases.py``, ``analysis/{mission,linearize,carp}.py`` and
+``report/{mission_plot,kml}.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from airdropsim.analysis.carp import (
+    CarpBehind,
+    CarpError,
+    CarpUnreachable,
+    geodetic_to_target,
+    solve_carp,
+)
+from airdropsim.analysis.linearize import linearize
+from airdropsim.analysis.mission import analyse_mission
+from airdropsim.cli.common import (
+    COMPILE_NOTE,
+    InputError,
+    ModelOpt,
+    OutOpt,
+    ScenarioArg,
+    SetOpt,
+    app,
+    console,
+    err_console,
+    guarded,
+    note,
+    scenario_from,
+)
+from airdropsim.integrate.phases import descent_from_inflated_state, run_mission
+from airdropsim.models.system import get_model
+from airdropsim.report.kml import write_carp_kml
+from airdropsim.report.mission_plot import write_mission
+from airdropsim.report.outputs import write_simulation
+from airdropsim.scenario.mission import load_inflated_state
+from airdropsim.scenario.schema import Scenario
+
+__all__ = ["carp", "simulate_external", "simulate_mission", "stability"]
+
+
+def simulate_mission(s: Scenario, model: str, out: Path) -> None:
+    """``simulate --mission``: run the phases, write the files, print the phase table."""
+    if s.inflation.external_state:
+        load_inflated_state(s.inflation.external_state)  # bad file: one line, before the run
+    note(COMPILE_NOTE)
+    result = run_mission(s, model)
+    analysis = analyse_mission(result, s).to_dict()
+    paths = write_mission(result.trajectory, out, analysis)
+    table = Table(title=f"mission ({model}): outcome {result.outcome}")
+    for col in ("phase", "t start (s)", "t end (s)", "height (m)", "x (m)", "speed (m/s)"):
+        table.add_column(col, justify="right" if col != "phase" else "left")
+    for ph in result.phases:
+        table.add_row(
+            ph.name,
+            f"{ph.t_start:.3f}",
+            f"{ph.t_end:.3f}",
+            f"{ph.end['y']:.1f}",
+            f"{ph.end['x']:.1f}",
+            f"{ph.end['speed']:.2f}",
+        )
+    console.print(table)
+    infl = analysis.get("inflation")
+    if infl and "peak_opening_force" in infl:
+        line = (
+            f"opening: peak riser force {infl['peak_opening_force']:.0f} N at "
+            f"{infl['peak_opening_force_after_line_stretch']:.3f} s after line stretch "
+            f"(t_f = {infl['fill_time']:.3f} s, V_ls = {infl['airspeed_line_stretch']:.1f} m/s)"
+        )
+        if infl.get("pflanz"):
+            pf = infl["pflanz"]
+            line += (
+                f"; Pflanz {pf['force']:.0f} N (C_x {pf['cx']:g}, X1 {pf['x1']:.3f}, "
+                f"A {pf['ballistic_parameter_A']:.2f})"
+            )
+        console.print(line, markup=False)
+    pu = analysis.get("pullup")
+    if pu:
+        if pu["level_flight_reached"]:
+            console.print(
+                f"pull-up: altitude loss {pu['altitude_loss']:.1f} m, lowest {pu['min_height']:.1f}"
+                f" m, peak load factor {pu['peak_load_factor']:.2f}, level flight "
+                f"{pu['time_to_level_flight']:.2f} s after the cut; "
+                f"{'success' if pu['success'] else 'FAILED: ' + '; '.join(pu['reasons'])}",
+                markup=False,
+            )
+        else:
+            console.print(f"pull-up: {'; '.join(pu['reasons'])}", markup=False)
+    for p in paths.values():
+        console.print(f"  wrote {p}")
+
+
+def simulate_external(s: Scenario, model: str, out: Path) -> None:
+    """``simulate`` from ``inflation.external_state`` (the descent-only hand-off)."""
+    from airdropsim.analysis.descent import analyse_descent
+
+    load_inflated_state(s.inflation.external_state)  # bad file: one line, before the run
+    note(COMPILE_NOTE)
+    traj = descent_from_inflated_state(s, model)
+    paths = write_simulation(traj, out, analysis=analyse_descent(traj, s))
+    sm = traj.summary
+    end = sm["end_state"]
+    console.print(
+        f"{model} (from {sm['initial_state_file']}): stopped by {sm['stop']} at "
+        f"t = {end['t']:.2f} s, x = {end['x']:.1f} m, z = {end['z']:.1f} m",
+        markup=False,
+    )
+    for p in paths.values():
+        console.print(f"  wrote {p}")
+
+
+HeightOpt = Annotated[
+    float | None,
+    typer.Option("--height", help="height of the steady descent, m (default: ejection)"),
+]
+
+
+@app.command()
+@guarded
+def stability(
+    scenario: ScenarioArg = None,
+    height: HeightOpt = None,
+    out: OutOpt = Path("airdropsim-stability"),
+    set_: SetOpt = None,
+) -> None:
+    """Linearise the multibody steady descent; modes (frequency, damping); stability.json."""
+    s = scenario_from(scenario, set_)
+    if height is not None and not (math.isfinite(height) and height > 0):
+        raise InputError(f"--height must be a positive number of metres (got {height:g})")
+    note(COMPILE_NOTE)
+    try:
+        lin = linearize(s, height)
+    except ValueError as err:
+        raise InputError(str(err)) from None
+    table = Table(
+        title=(
+            f"modes of the steady descent at {lin.height:.0f} m "
+            f"({lin.descent_rate:.2f} m/s, multibody)"
+        )
+    )
+    for col in ("mode", "f_n (Hz)", "f_d (Hz)", "period (s)", "damping ratio", "tau (s)", "x"):
+        table.add_column(col, justify="left" if col == "mode" else "right")
+    for m in lin.modes:
+        if m.name == "neutral":
+            continue
+        table.add_row(
+            m.name,
+            f"{m.natural_frequency:.3f}",
+            f"{m.damped_frequency:.3f}" if m.period else "-",
+            f"{m.period:.3f}" if m.period else "-",
+            f"{m.damping_ratio:.3f}",
+            f"{m.time_constant:.3f}" if m.time_constant else "-",
+            str(m.multiplicity),
+        )
+    console.print(table)
+    d = lin.to_dict()
+    console.print("stable" if d["stable"] else "UNSTABLE: a mode grows", markup=False)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "stability.json"
+    path.write_text(json.dumps(d, indent=2) + "\n")
+    console.print(f"wrote {path}")
+
+
+def _pair(name: str, text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"{name}: expected numbers separated by commas, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise InputError(f"{name}: values must be finite")
+    return values
+
+
+@app.command()
+@guarded
+def carp(
+    scenario: ScenarioArg = None,
+    target: Annotated[
+        str | None, typer.Option("--target", help="target X,Z in the ground frame, m")
+    ] = None,
+    target_geodetic: Annotated[
+        str | None,
+        typer.Option("--target-geodetic", help="target LAT,LON[,ALT] (needs [site] geodetic)"),
+    ] = None,
+    heading: Annotated[
+        float, typer.Option("--heading", help="carrier track heading, deg clockwise from +x")
+    ] = 0.0,
+    track_point: Annotated[
+        str, typer.Option("--track-point", help="a point X,Z of the carrier's track, m")
+    ] = "0,0",
+    end_point: Annotated[
+        str | None,
+        typer.Option("--end-point", help="level_flight or ground (default: mission.end_point)"),
+    ] = None,
+    tolerance: Annotated[
+        float, typer.Option("--tolerance", help="largest acceptable miss distance, m")
+    ] = 1.0,
+    model: ModelOpt = "multibody",
+    out: OutOpt = Path("airdropsim-carp"),
+    set_: SetOpt = None,
+) -> None:
+    """Computed air release point: where to eject so the end point lands on the target.
+
+    Writes DIR/carp.json (ejection_x, ejection_z, miss_distance, wind table) and, with a
+    geodetic [site], DIR/carp.kml.  Exit 1 when the target cannot be reached.
+    """
+    get_model(model)
+    s = scenario_from(scenario, set_)
+    if (target is None) == (target_geodetic is None):
+        raise InputError("give exactly one of --target X,Z and --target-geodetic LAT,LON")
+    if not math.isfinite(heading):
+        raise InputError("--heading must be finite")
+    tp = _pair("--track-point", track_point)
+    if len(tp) != 2:
+        raise InputError("--track-point: expected X,Z")
+    try:
+        if target is not None:
+            xz = _pair("--target", target)
+            if len(xz) != 2:
+                raise InputError("--target: expected X,Z")
+        else:
+            ll = _pair("--target-geodetic", target_geodetic or "")
+            if len(ll) not in (2, 3):
+                raise InputError("--target-geodetic: expected LAT,LON or LAT,LON,ALT")
+            xz = geodetic_to_target(s, *ll)
+        note(COMPILE_NOTE)
+        sol = solve_carp(
+            s,
+            (xz[0], xz[1]),
+            heading,
+            track_point=(tp[0], tp[1]),
+            model=model,
+            end_point=end_point,
+            tolerance=tolerance,
+        )
+    except CarpUnreachable as err:
+        err_console.print(f"unreachable: {err}", markup=False, highlight=False, soft_wrap=True)
+        raise typer.Exit(1) from None
+    except (CarpBehind, CarpError) as err:
+        raise InputError(str(err)) from None
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "carp.json"
+    path.write_text(json.dumps(sol.to_dict(), indent=2) + "\n")
+    console.print(
+        f"eject at x = {sol.ejection_x:.2f} m, z = {sol.ejection_z:.2f} m "
+        f"({sol.along_track:.1f} m along the track from the track point, heading "
+        f"{sol.heading:g} deg, {sol.ejection_height:g} m above ground); {sol.end_point} "
+        f"end point lands {sol.miss_distance:.3f} m from the target",
+        markup=False,
+    )
+    if sol.geodetic:
+        g = sol.geodetic
+        console.print(
+            f"  ejection point {g['ejection_latitude']:.7f}, {g['ejection_longitude']:.7f}, "
+            f"{g['ejection_altitude']:.1f} m",
+            markup=False,
+        )
+    table = Table(title="miss distance from this ejection point if the wind differs")
+    for col in ("wind (m/s)", "from (deg)", "miss (m)", "along (m)", "across (m)"):
+        table.add_column(col, justify="right")
+    for row in sol.wind_table:
+        miss = row.get("miss_distance")
+        table.add_row(
+            f"{row['wind_speed']:.1f}",
+            f"{row['wind_from_heading']:.0f}",
+            "-" if miss is None else f"{miss:.1f}",
+            "-" if miss is None else f"{row['miss_along_track']:+.1f}",
+            "-" if miss is None else f"{row['miss_cross_track']:+.1f}",
+        )
+    console.print(table)
+    console.print(f"wrote {path}")
+    if s.site.geodetic:
+        kml = write_carp_kml(s, sol, out / "carp.kml")
+        console.print(f"wrote {kml}")

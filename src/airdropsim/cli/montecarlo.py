@@ -1,0 +1,257 @@
+"""``airdropsim montecarlo``: the dispersion campaign; and ``simulate --sample K``.
+
+The command parses its options, calls ``analysis.montecarlo.run_campaign`` and
+``report.dispersion_plot.plot_dispersion``, and prints the summary.  Every bad input
+(an unknown dispersed key, ``sd < 0``, ``lo >= hi``, ``--samples 0``, conflicting
+executors) is a one-line error with exit status 2.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from airdropsim.analysis.montecarlo import (
+    DEFAULT_CHUNK_SIZE,
+    ENGINES,
+    Campaign,
+    CampaignError,
+    check_options,
+    run_campaign,
+    run_one,
+)
+from airdropsim.cli.common import (
+    COMPILE_NOTE,
+    InputError,
+    ModelOpt,
+    ScenarioArg,
+    SetOpt,
+    app,
+    console,
+    err_console,
+    guarded,
+    note,
+    scenario_from,
+)
+from airdropsim.integrate.post_release import END_POINTS
+from airdropsim.models.system import get_model
+from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
+from airdropsim.results.campaign import write_json
+from airdropsim.scenario.dispersion import check_spec
+
+__all__ = ["montecarlo", "simulate_sample"]
+
+
+def _progress(quiet: bool):
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    return Progress(
+        "[bold]samples",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+        disable=quiet,
+    )
+
+
+@app.command()
+@guarded
+def montecarlo(
+    scenario: ScenarioArg = None,
+    samples: Annotated[int, typer.Option("--samples", help="number of samples N")] = 1000,
+    seed: Annotated[
+        int, typer.Option("--seed", help="seed S: sample k draws from SeedSequence(S) child k")
+    ] = 0,
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            "--workers",
+            help="local processes (1: this process, one thread; default: this process, all cores)",
+        ),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option("--scheduler", help="dask.distributed scheduler address, tcp://host:port"),
+    ] = None,
+    cluster: Annotated[
+        str | None,
+        typer.Option("--cluster", help="start a dask LocalCluster on 127.0.0.1: local:K"),
+    ] = None,
+    model: ModelOpt = "multibody",
+    engine: Annotated[
+        str, typer.Option("--engine", help=f"integrator: {', '.join(ENGINES)} (scipy: reference)")
+    ] = "batch",
+    end_point: Annotated[
+        str, typer.Option("--end-point", help=f"after release: {', '.join(END_POINTS)}")
+    ] = "folded_fall",
+    chunk_size: Annotated[
+        int, typer.Option("--chunk-size", help="samples per chunk (one batch, one task)")
+    ] = DEFAULT_CHUNK_SIZE,
+    out: Annotated[Path, typer.Option("--out", help="output directory")] = Path(
+        "airdropsim-montecarlo"
+    ),
+    resume: Annotated[
+        bool, typer.Option("--resume", help="skip the chunks already written in --out")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar or notes")] = False,
+    until_ci: Annotated[
+        float | None,
+        typer.Option(
+            "--until-ci", help="stop once the 95 % Wilson half-width of P(success) is below H"
+        ),
+    ] = None,
+    tolerance: Annotated[
+        float, typer.Option("--tolerance", help="success radius about the nominal impact, m")
+    ] = 10.0,
+    set_: SetOpt = None,
+) -> None:
+    """Monte Carlo dispersion of the impact point after release (samples.csv, summary.json).
+
+    Also writes montecarlo.nc, dispersion.png and the chunk files that --resume reuses.
+    """
+    get_model(model)
+    s = scenario_from(scenario, set_)
+    try:
+        check_options(
+            samples, workers=workers, scheduler=scheduler, cluster=cluster, until_ci=until_ci
+        )
+        if not s.dispersion:
+            raise CampaignError(
+                "dispersion: the scenario disperses nothing (an empty [dispersion] table)"
+            )
+        campaign = Campaign(s, seed, model, engine, end_point, chunk_size, tolerance)
+        if not quiet:
+            note(COMPILE_NOTE)
+        with _progress(quiet) as bar:
+            task = bar.add_task("samples", total=samples, rate="")
+            start: dict[str, Any] = {}
+
+            def progress(done: int, total: int) -> None:
+                import time
+
+                now = time.perf_counter()
+                if "t" not in start:
+                    start.update(t=now, n=done)
+                dt = now - start["t"]
+                rate = (done - start["n"]) / dt if dt > 0 else 0.0
+                bar.update(task, completed=done, total=total, rate=f"{rate:.0f}/s" if rate else "")
+
+            run = run_campaign(
+                campaign,
+                samples,
+                out,
+                workers=workers,
+                scheduler=scheduler,
+                cluster=cluster,
+                resume=resume,
+                until_ci=until_ci,
+                progress=progress,
+            )
+    except CampaignError as err:
+        raise InputError(str(err)) from None
+    paths = dict(run.paths)
+    paths["figure"] = plot_dispersion(run.result, out / DEFAULT_NAME)
+    sm = run.result.summary
+    if not quiet:
+        for n in run.notes:
+            note(n)
+    lo, hi = sm["success_wilson_95"]
+    console.print(
+        f"{sm['samples']} samples ({model}, {engine}, seed {seed}): {sm['ok']} impacts; "
+        f"P(success within {tolerance:g} m) = {_pct(sm['success_probability'])} "
+        f"[95 % Wilson {_pct(lo)} - {_pct(hi)}]"
+        + ("; stopped early by --until-ci" if sm["stopped_early"] else ""),
+        markup=False,
+    )
+    mean = sm["mean_impact_point"]
+    console.print(
+        f"mean impact x = {_f(mean[0])} m, z = {_f(mean[1])} m; CEP50 {_f(sm['cep50'])} m, "
+        f"R95 {_f(sm['r95'])} m (about the mean); nominal impact x = "
+        f"{_f(sm['nominal'].get('impact_x'))} m, z = {_f(sm['nominal'].get('impact_z'))} m",
+        markup=False,
+    )
+    failures = {k: v for k, v in sm["failures"].items() if v}
+    if failures:
+        console.print(
+            "failures: " + ", ".join(f"{k} {v}" for k, v in failures.items()), markup=False
+        )
+    console.print(
+        f"{run.computed_chunks} chunks computed, {run.reused_chunks} reused, "
+        f"{run.wall_time:.1f} s ({sm['samples'] / max(run.wall_time, 1e-9):.0f} samples/s)",
+        markup=False,
+    )
+    for p in paths.values():
+        console.print(f"wrote {p}", markup=False)
+
+
+def simulate_sample(scenario, model: str, index: int, seed: int, out: Path) -> None:
+    """``simulate --sample K --seed S``: rerun sample K alone and print its row.
+
+    The row (``DIR/sample.json``) is the one of ``samples.csv`` of a batch-engine
+    campaign with the same scenario and seed, to the bit.  The sample's descent is also
+    written as usual (trajectory.csv, summary.json, trajectory.png).  Exits with 1 when
+    the sample failed.
+    """
+    from airdropsim.analysis.descent import analyse_descent
+    from airdropsim.analysis.montecarlo import sample_scenario
+    from airdropsim.integrate.solve import simulate as run_simulation
+    from airdropsim.report.outputs import write_simulation
+
+    if index < 0:
+        raise InputError(f"--sample: must be a non-negative index, got {index}")
+    if seed < 0:
+        raise InputError(f"--seed: must be non-negative, got {seed}")
+    if not scenario.dispersion:
+        raise InputError("--sample: the scenario has no [dispersion] table to draw from")
+    check_spec(scenario)
+    note(COMPILE_NOTE)
+    row = run_one(scenario, seed, index, model)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"sample": write_json(out / "sample.json", row)}
+    _, sc, _reason = sample_scenario(scenario, seed, index)
+    if sc is not None:
+        traj = run_simulation(sc, model)
+        paths.update(write_simulation(traj, out, analysis=analyse_descent(traj, sc)))
+    console.print(f"sample {index} (seed {seed}, {model}): {row['status']}", markup=False)
+    for key in scenario.dispersion:
+        console.print(f"  {key} = {row[key]!r}", markup=False)
+    for key in (
+        "release_t",
+        "release_x",
+        "release_y",
+        "release_z",
+        "release_descent_rate",
+        "cut_t",
+        "impact_t",
+        "impact_x",
+        "impact_z",
+        "impact_speed",
+    ):
+        console.print(f"  {key} = {row[key]!r}", markup=False)
+    for p in paths.values():
+        console.print(f"  wrote {p}", markup=False)
+    if row["status"] != "ok":
+        raise typer.Exit(1)
+
+
+def _pct(v) -> str:
+    return "n/a" if v is None or not math.isfinite(v) else f"{100 * v:.1f} %"
+
+
+def _f(v) -> str:
+    return "n/a" if v is None or not math.isfinite(v) else f"{v:.2f}"

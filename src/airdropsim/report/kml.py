@@ -1,0 +1,64 @@
+"""KML (Google Earth) of a CARP solution: ejection point, trajectory and target.
+
+The target frame of ``analysis/carp.py`` with a geodetic site has ``x`` north, ``z``
+east and ``y`` up; points are converted with ``pymap3d.enu2geodetic`` about the site
+(WGS84) and written with ``simplekml``, altitudes absolute (ellipsoidal height of the
+site's ground plus the height above it).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from airdropsim.analysis.carp import CarpSolution, target_to_geodetic
+from airdropsim.scenario.schema import Scenario
+
+__all__ = ["write_carp_kml"]
+
+#: Largest number of trajectory vertices written (the track is thinned evenly).
+MAX_VERTICES = 2000
+
+
+def write_carp_kml(scenario: Scenario, sol: CarpSolution, path: str | Path) -> Path:
+    """Write ``path`` (KML) with the ejection point, the trajectory and the target."""
+    import simplekml
+
+    if not scenario.site.geodetic:
+        raise ValueError("KML needs a geodetic origin ([site] geodetic = true)")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    kml = simplekml.Kml(name=f"airdropsim CARP: {scenario.name}")
+    lat, lon, alt = target_to_geodetic(
+        scenario, sol.ejection_x, sol.ejection_z, sol.ejection_height
+    )
+    ej = kml.newpoint(name="ejection point", coords=[(lon, lat, alt)])
+    ej.altitudemode = simplekml.AltitudeMode.absolute
+    ej.description = (
+        f"heading {sol.heading:g} deg, {sol.ejection_height:g} m above ground; "
+        f"miss {sol.miss_distance:.2f} m"
+    )
+    tlat, tlon, talt = target_to_geodetic(scenario, sol.target[0], sol.target[1], 0.0)
+    tg = kml.newpoint(name="target", coords=[(tlon, tlat, talt)])
+    tg.altitudemode = simplekml.AltitudeMode.clamptoground
+    tr = sol.trajectory
+    n = len(tr.get("x", []))
+    if n:
+        idx = np.unique(np.linspace(0, n - 1, min(n, MAX_VERTICES)).astype(int))
+        coords = []
+        for i in idx:
+            la, lo, al = target_to_geodetic(
+                scenario, float(tr["x"][i]), float(tr["z"][i]), float(tr["y"][i])
+            )
+            coords.append((lo, la, al))
+        line = kml.newlinestring(name=f"trajectory ({sol.end_point})", coords=coords)
+        line.altitudemode = simplekml.AltitudeMode.absolute
+        line.style.linestyle.width = 3
+        line.style.linestyle.color = simplekml.Color.red
+        ex, ez = sol.predicted_end
+        la, lo, al = target_to_geodetic(scenario, ex, ez, float(tr["y"][idx[-1]]))
+        end = kml.newpoint(name=f"end point ({sol.end_point})", coords=[(lo, la, al)])
+        end.altitudemode = simplekml.AltitudeMode.absolute
+    kml.save(str(path))
+    return path

@@ -1,0 +1,257 @@
+"""Results of a Monte Carlo campaign: per-sample columns, chunk files and summary.  Plain data.
+
+The engine (``analysis/montecarlo.py``) fills it; the plots and the CLI read it.
+
+Files of a campaign directory
+-----------------------------
+``chunks/chunk_00012.npz``
+    One vectorised batch of consecutive samples (``numpy.savez``, no pickles): every
+    column of :data:`SAMPLE_COLUMNS` plus one per dispersed input, and ``meta`` (a JSON
+    string: campaign key, chunk number and index range).  Written atomically (a
+    temporary file renamed into place) as soon as its batch finishes, so a killed run
+    keeps every finished chunk and ``--resume`` skips them.
+``campaign.json``
+    The campaign's identity (scenario, seed, model, engine, end point, chunk size); a
+    resume refuses a directory whose identity differs.
+``samples.csv``, ``montecarlo.nc``, ``summary.json``
+    Assembled from the chunk files in index order; floats in the CSV are written with
+    ``repr`` (the shortest text that reads back to the same bits), a missing value is an
+    empty cell.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "SAMPLE_COLUMNS",
+    "CampaignResult",
+    "chunk_path",
+    "concat_columns",
+    "read_chunk",
+    "read_samples_csv",
+    "write_chunk",
+    "write_json",
+    "write_samples_csv",
+]
+
+#: Fixed columns of samples.csv (the dispersed inputs come after ``index``), with units.
+SAMPLE_COLUMNS: dict[str, tuple[str, str]] = {
+    "index": ("-", "sample index k (its draws come from SeedSequence(seed) child k)"),
+    "status": ("-", "'ok', or the failure: '<category>: <reason>'"),
+    "failure": ("-", "failure category ('' when ok)"),
+    "release_t": ("s", "release time: first output row meeting the release criteria"),
+    "release_x": ("m", "UAV mass centre at release, along track"),
+    "release_y": ("m", "UAV mass centre at release, height above ground"),
+    "release_z": ("m", "UAV mass centre at release, cross track"),
+    "release_vx": ("m/s", "along-track speed at release"),
+    "release_vz": ("m/s", "cross-track speed at release"),
+    "release_descent_rate": ("m/s", "descent rate at release"),
+    "release_pitch_deviation": ("deg", "pitch from the hanging attitude at release"),
+    "cut_t": ("s", "riser cut: release time + mechanism delay"),
+    "cut_x": ("m", "UAV mass centre at the cut, along track"),
+    "cut_y": ("m", "UAV mass centre at the cut, height above ground"),
+    "cut_z": ("m", "UAV mass centre at the cut, cross track"),
+    "impact_t": ("s", "ground impact time since ejection"),
+    "impact_x": ("m", "impact point, along track"),
+    "impact_z": ("m", "impact point, cross track"),
+    "impact_vx": ("m/s", "UAV velocity at impact, along track"),
+    "impact_vy": ("m/s", "UAV velocity at impact, upward (negative: falling)"),
+    "impact_vz": ("m/s", "UAV velocity at impact, cross track"),
+    "impact_speed": ("m/s", "UAV ground speed at impact"),
+    "impact_pitch": ("deg", "UAV pitch at impact (-90: nose straight down)"),
+    "descent_rhs_evaluations": ("-", "right-hand-side evaluations, descent to the release"),
+    "fall_rhs_evaluations": ("-", "right-hand-side evaluations, delay and fall"),
+}
+STRING_COLUMNS = ("status", "failure")
+INT_COLUMNS = ("index", "descent_rhs_evaluations", "fall_rhs_evaluations")
+
+
+def chunk_path(directory: str | Path, number: int) -> Path:
+    """``DIR/chunks/chunk_00012.npz`` of chunk ``number``."""
+    return Path(directory) / "chunks" / f"chunk_{number:05d}.npz"
+
+
+def write_chunk(path: str | Path, columns: dict[str, np.ndarray], meta: dict[str, Any]) -> Path:
+    """Write one chunk atomically (temporary file, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
+    arrays = {f"col:{k}": _plain(v) for k, v in columns.items()}
+    arrays["meta"] = np.array(json.dumps(meta))
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+    os.replace(tmp, path)
+    return path
+
+
+def read_chunk(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Columns and meta of a chunk file (raises ``OSError``/``ValueError`` if broken)."""
+    with np.load(path, allow_pickle=False) as data:
+        meta = json.loads(str(data["meta"]))
+        cols = {k[4:]: data[k] for k in data.files if k.startswith("col:")}
+    order = meta.get("columns")
+    if order:
+        cols = {k: cols[k] for k in order}
+    return cols, meta
+
+
+def _plain(v: np.ndarray) -> np.ndarray:
+    a = np.asarray(v)
+    if a.dtype == object:
+        a = a.astype(str)
+    return a
+
+
+def concat_columns(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Concatenate chunk columns in the given order (all parts share their keys)."""
+    if not parts:
+        return {}
+    keys = list(parts[0])
+    return {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
+
+
+def _csv_cell(v: Any) -> str:
+    if isinstance(v, float | np.floating):
+        f = float(v)
+        return "" if math.isnan(f) else repr(f)
+    if isinstance(v, np.integer):
+        return str(int(v))
+    return str(v)
+
+
+def write_samples_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
+    """Write ``samples.csv``: one row per sample, the columns in the given order."""
+    path = Path(path)
+    names = list(columns)
+    n = len(next(iter(columns.values()))) if columns else 0
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(names)
+        cols = [columns[k] for k in names]
+        for i in range(n):
+            w.writerow([_csv_cell(c[i]) for c in cols])
+    return path
+
+
+def read_samples_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Read ``samples.csv`` back (numbers as float, empty cells as NaN)."""
+    with Path(path).open(newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    names, body = rows[0], rows[1:]
+    out: dict[str, np.ndarray] = {}
+    for j, name in enumerate(names):
+        values = [r[j] for r in body]
+        if name in STRING_COLUMNS:
+            out[name] = np.array(values, dtype=str)
+        else:
+            out[name] = np.array([float(v) if v != "" else math.nan for v in values])
+    return out
+
+
+def write_json(path: str | Path, payload: dict[str, Any]) -> Path:
+    """JSON with NaN written as null (strict JSON)."""
+    path = Path(path)
+    path.write_text(json.dumps(_finite(payload), indent=2, allow_nan=False) + "\n")
+    return path
+
+
+def _finite(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {str(k): _finite(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_finite(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _finite(v.tolist())
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+@dataclass
+class CampaignResult:
+    """An assembled campaign.
+
+    Attributes
+    ----------
+    columns : dict[str, numpy.ndarray]
+        Per-sample columns in index order: ``index``, the dispersed inputs (named by
+        their scenario keys), then :data:`SAMPLE_COLUMNS`.
+    dispersed : list[str]
+        The dispersed scenario keys (the input columns).
+    nominal : dict
+        The undispersed run: its status, release and impact values.
+    summary : dict
+        Statistics (``summary.json``).
+    config : dict
+        Campaign identity: seed, model, engine, end point, chunk size, scenario.
+    """
+
+    columns: dict[str, np.ndarray]
+    dispersed: list[str]
+    nominal: dict[str, Any]
+    summary: dict[str, Any] = field(default_factory=dict)
+    config: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_samples(self) -> int:
+        return int(len(self.columns.get("index", ())))
+
+    def ok(self) -> np.ndarray:
+        """Samples with an impact point."""
+        return np.asarray(self.columns["status"]) == "ok"
+
+    def write_csv(self, path: str | Path) -> Path:
+        return write_samples_csv(path, self.columns)
+
+    def write_summary(self, path: str | Path) -> Path:
+        return write_json(path, self.summary)
+
+    def to_xarray(self):
+        """``xarray.Dataset`` on the ``sample`` dimension, units and inputs as attributes."""
+        import xarray as xr
+
+        index = np.asarray(self.columns["index"], dtype=np.int64)
+        data = {}
+        for name, values in self.columns.items():
+            if name == "index":
+                continue
+            a = np.asarray(values)
+            attrs: dict[str, Any] = {}
+            if name in SAMPLE_COLUMNS:
+                unit, desc = SAMPLE_COLUMNS[name]
+                attrs = {"units": unit, "long_name": desc}
+            elif name in self.dispersed:
+                attrs = {"long_name": f"dispersed input {name}", "scenario_key": name}
+            if a.dtype.kind in "US":
+                a = a.astype(object)
+            data[_var_name(name)] = ("sample", a, attrs)
+        attrs = {
+            "title": "airdropsim Monte Carlo campaign",
+            "config": json.dumps(_finite(self.config)),
+            "nominal": json.dumps(_finite(self.nominal)),
+            "summary": json.dumps(_finite(self.summary)),
+            "dispersed_inputs": json.dumps(self.dispersed),
+        }
+        return xr.Dataset(data, coords={"sample": ("sample", index)}, attrs=attrs)
+
+    def write_netcdf(self, path: str | Path) -> Path:
+        """Write ``montecarlo.nc`` (h5netcdf engine)."""
+        path = Path(path)
+        self.to_xarray().to_netcdf(path, engine="h5netcdf")
+        return path
+
+
+def _var_name(key: str) -> str:
+    """A netCDF-safe variable name for a dispersed key (``uav.inertia[1]`` -> ...)."""
+    return key.replace("[", "_").replace("]", "")

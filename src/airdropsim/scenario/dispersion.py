@@ -1,0 +1,490 @@
+"""The dispersion spec: random deviations on named scenario parameters, kept as data.
+
+A ``[dispersion]`` table of the scenario maps dotted scenario keys to distributions::
+
+    [dispersion]
+    "deployment.horizontal_speed" = { dist = "normal", mean = "nominal", sd = 2.0 }
+    "wind.speed" = "truncnormal(sd=0.5, lo=0, hi=60)"       # the same, written short
+    "uav.inertia[1]" = "uniform(0.37, 0.40)"                 # one element of a tuple
+
+Distributions (``mean`` is a number or ``"nominal"``, the deterministic scenario's value):
+
+* ``normal(mean, sd)``: Gaussian; ``sd >= 0`` (0: always the mean);
+* ``uniform(lo, hi)``: uniform on ``[lo, hi)``, ``lo < hi``;
+* ``truncnormal(sd, lo, hi[, mean])``: Gaussian about ``mean`` (default ``"nominal"``)
+  truncated to ``[lo, hi]``, ``lo < hi``; bounds are absolute values of the parameter.
+
+The deterministic scenario stays the nominal case; the spec only says how samples
+deviate from it.  A file's ``[dispersion]`` table replaces the reference spec as a whole
+(``--set 'dispersion={}'`` removes every entry).  Keys must name a real-valued scenario
+parameter (integers, switches and names cannot be dispersed); the ``[integrator]`` table
+cannot be dispersed either (a batch shares one set of tolerances).  Every error is one
+line (:class:`~airdropsim.scenario.load.ScenarioError`, exit status 2 in the CLI).
+
+Random draws (reproducible whatever the chunking, workers or scheduler)
+    Sample ``k`` of a campaign with seed ``S`` draws from its own generator,
+    ``numpy.random.default_rng(numpy.random.SeedSequence(entropy=S, spawn_key=(k,)))``,
+    which is exactly the ``k``-th child of ``SeedSequence(S).spawn(...)``.  It takes one
+    uniform variate per entry, in the order of the spec, and maps it through the entry's
+    inverse cumulative distribution function (``scipy.special.ndtri`` for the normal
+    ones).  One variate per entry makes the draws "common random numbers": changing the
+    width of one entry moves only that entry's values, monotonically, and leaves the
+    others untouched; appending an entry leaves the earlier ones untouched.  Reordering
+    the entries changes the draws.
+
+Applying a draw
+    The drawn values are written into the nominal scenario's dict and the result is
+    validated like any scenario (no attribute paths are set on live objects): a value
+    that breaks a schema bound (a negative wind speed, a zero mass) makes that sample an
+    ``invalid draw`` with the schema's one-line message; the campaign records it and
+    goes on.
+
+The reference spec (:data:`REFERENCE_DISPERSION`) is an assumption of this project (the
+paper gives no numbers for its "random deviations"); each entry says why.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+__all__ = [
+    "REFERENCE_DISPERSION",
+    "Distribution",
+    "Normal",
+    "TruncNormal",
+    "Uniform",
+    "apply_draws",
+    "check_spec",
+    "draw_sample",
+    "nominal_values",
+    "parse_distribution",
+    "resolve_key",
+    "sample_rng",
+    "validate_dispersion",
+    "validate_sample",
+]
+
+#: Smallest uniform variate used (keeps the inverse CDF finite: about -8.3 sd).
+_U_MIN = 2.0**-54
+
+
+def ndtr(x: float) -> float:
+    """Standard normal CDF (``scipy.special.ndtr``, imported on first use)."""
+    from scipy.special import ndtr as f
+
+    return float(f(x))
+
+
+def ndtri(p: float) -> float:
+    """Standard normal quantile (``scipy.special.ndtri``, imported on first use)."""
+    from scipy.special import ndtri as f
+
+    return float(f(p))
+
+
+class _Dist(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    def to_text(self) -> str:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+
+def _num(x: float | str) -> str:
+    return x if isinstance(x, str) else repr(float(x))
+
+
+class Normal(_Dist):
+    """Gaussian ``normal(mean, sd)``; ``mean = "nominal"`` takes the scenario's value."""
+
+    dist: Literal["normal"] = "normal"
+    mean: float | Literal["nominal"] = "nominal"
+    sd: float = Field(ge=0)
+
+    def to_text(self) -> str:
+        return f"normal({_num(self.mean)}, {_num(self.sd)})"
+
+    def ppf(self, u: float, nominal: float) -> float:
+        mu = nominal if self.mean == "nominal" else float(self.mean)
+        return mu + self.sd * float(ndtri(u))
+
+
+class Uniform(_Dist):
+    """Uniform ``uniform(lo, hi)`` on ``[lo, hi)``."""
+
+    dist: Literal["uniform"] = "uniform"
+    lo: float
+    hi: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Uniform:
+        if not self.lo < self.hi:
+            raise ValueError(f"lo ({self.lo:g}) must be below hi ({self.hi:g})")
+        return self
+
+    def to_text(self) -> str:
+        return f"uniform({_num(self.lo)}, {_num(self.hi)})"
+
+    def ppf(self, u: float, nominal: float) -> float:
+        return self.lo + (self.hi - self.lo) * u
+
+
+class TruncNormal(_Dist):
+    """Gaussian about ``mean`` (default ``"nominal"``) truncated to ``[lo, hi]``."""
+
+    dist: Literal["truncnormal"] = "truncnormal"
+    sd: float = Field(ge=0)
+    lo: float
+    hi: float
+    mean: float | Literal["nominal"] = "nominal"
+
+    @model_validator(mode="after")
+    def _ordered(self) -> TruncNormal:
+        if not self.lo < self.hi:
+            raise ValueError(f"lo ({self.lo:g}) must be below hi ({self.hi:g})")
+        return self
+
+    def to_text(self) -> str:
+        mean = "" if self.mean == "nominal" else f", mean={_num(self.mean)}"
+        return f"truncnormal(sd={_num(self.sd)}, lo={_num(self.lo)}, hi={_num(self.hi)}{mean})"
+
+    def check_mass(self, nominal: float) -> None:
+        """The truncation interval must hold some probability (about 1e-12 at least)."""
+        mu = nominal if self.mean == "nominal" else float(self.mean)
+        if self.sd == 0.0:
+            if not self.lo <= mu <= self.hi:
+                raise ValueError(
+                    f"with sd = 0 the mean ({mu:g}) must lie in [lo, hi] = "
+                    f"[{self.lo:g}, {self.hi:g}]"
+                )
+            return
+        a, b = (self.lo - mu) / self.sd, (self.hi - mu) / self.sd
+        if a > 0:  # mirror into the left tail, where ndtr keeps its precision
+            a, b = -b, -a
+        if not float(ndtr(b)) - float(ndtr(a)) > 1e-12:
+            raise ValueError(
+                f"[lo, hi] = [{self.lo:g}, {self.hi:g}] lies too far out in the tail of "
+                f"the normal about {mu:g} with sd {self.sd:g}"
+            )
+
+    def ppf(self, u: float, nominal: float) -> float:
+        mu = nominal if self.mean == "nominal" else float(self.mean)
+        if self.sd == 0.0:
+            return mu
+        a, b = (self.lo - mu) / self.sd, (self.hi - mu) / self.sd
+        mirrored = a > 0
+        if mirrored:  # right tail: draw -x from the mirrored (left-tail) problem
+            a, b, u = -b, -a, 1.0 - u
+        fa, fb = float(ndtr(a)), float(ndtr(b))
+        z = float(ndtri(fa + u * (fb - fa)))
+        z = min(max(z, a), b)  # rounding at the ends
+        if mirrored:
+            z = -z
+        return min(max(mu + self.sd * z, self.lo), self.hi)
+
+
+Distribution = Annotated[Normal | Uniform | TruncNormal, Field(discriminator="dist")]
+_KINDS: dict[str, type[_Dist]] = {"normal": Normal, "uniform": Uniform, "truncnormal": TruncNormal}
+_POSITIONAL = {"normal": ("mean", "sd"), "uniform": ("lo", "hi"), "truncnormal": ("sd", "lo", "hi")}
+_CALL = re.compile(r"^\s*([A-Za-z_]+)\s*\((.*)\)\s*$")
+_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*(\[\d+\])?$")
+
+
+def _parse_text(text: str) -> dict[str, Any]:
+    """``"normal(nominal, 2)"`` or ``"truncnormal(sd=1, lo=0, hi=4)"`` -> a dict."""
+    m = _CALL.match(text)
+    if not m:
+        raise ValueError(
+            f"{text!r} is not a distribution: write normal(mean|nominal, sd), uniform(lo, hi) "
+            "or truncnormal(sd, lo, hi)"
+        )
+    kind = m.group(1).lower()
+    if kind not in _KINDS:
+        raise ValueError(f"unknown distribution {kind!r}; choose normal, uniform or truncnormal")
+    out: dict[str, Any] = {"dist": kind}
+    args = [a.strip() for a in m.group(2).split(",")] if m.group(2).strip() else []
+    positional = list(_POSITIONAL[kind])
+    seen_keyword = False
+    for i, arg in enumerate(args):
+        if not arg:
+            raise ValueError(f"{text!r}: empty argument")
+        if "=" in arg:
+            name, raw = (s.strip() for s in arg.split("=", 1))
+            seen_keyword = True
+        else:
+            if seen_keyword:
+                raise ValueError(f"{text!r}: positional argument after a keyword")
+            if i >= len(positional):
+                raise ValueError(f"{text!r}: too many arguments for {kind}")
+            name, raw = positional[i], arg
+        if name in out:
+            raise ValueError(f"{text!r}: {name} given twice")
+        if raw.strip("\"'") == "nominal":
+            out[name] = "nominal"
+            continue
+        try:
+            out[name] = float(raw)
+        except ValueError:
+            raise ValueError(f"{text!r}: {name} = {raw!r} is not a number") from None
+    return out
+
+
+def _one_line(err: ValidationError) -> str:
+    first = err.errors()[0]
+    where = ".".join(str(p) for p in first["loc"] if not isinstance(p, int))
+    kind = first["type"]
+    msg = first["msg"].removeprefix("Value error, ")
+    if kind == "extra_forbidden":
+        msg = "unknown parameter of the distribution"
+    elif kind == "missing":
+        msg = "missing"
+    elif kind == "finite_number":
+        msg = "must be a finite number (NaN and inf are not allowed)"
+    elif kind == "union_tag_invalid":
+        msg = "unknown distribution; choose normal, uniform or truncnormal"
+        where = "dist"
+    elif kind == "union_tag_not_found":
+        msg = "needs dist = 'normal', 'uniform' or 'truncnormal'"
+        where = ""
+    # the discriminated union puts the tag first in the location
+    parts = where.split(".", 1)
+    if parts[0] in _KINDS:
+        where = parts[1] if len(parts) > 1 else ""
+    if where in ("sd",) and kind == "greater_than_equal":
+        msg = f"must be >= 0, got {first.get('input')!r}"
+    return f"{where}: {msg}" if where else msg
+
+
+def parse_distribution(value: Any) -> Normal | Uniform | TruncNormal:
+    """A distribution from its table form, its text form, or an instance.
+
+    Raises ``ValueError`` with a one-line message.
+    """
+    if isinstance(value, _Dist):
+        return value  # type: ignore[return-value]
+    if isinstance(value, str):
+        value = _parse_text(value)
+    if not isinstance(value, dict):
+        raise ValueError(
+            "expected a distribution: a table { dist = ..., ... } or text such as "
+            "'normal(nominal, 1.0)'"
+        )
+    kind = value.get("dist")
+    cls = _KINDS.get(kind) if isinstance(kind, str) else None
+    if cls is None:
+        raise ValueError(
+            f"dist: unknown distribution {kind!r}; choose normal, uniform or truncnormal"
+            if kind is not None
+            else "needs dist = 'normal', 'uniform' or 'truncnormal'"
+        )
+    for k, v in value.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"{k}: must be a finite number (NaN and inf are not allowed)")
+    try:
+        return cls.model_validate(value)  # type: ignore[return-value]
+    except ValidationError as err:
+        raise ValueError(_one_line(err)) from None
+
+
+# ----------------------------------------------------------------------------- keys
+def _split_key(key: str) -> tuple[list[str], int | None]:
+    if not isinstance(key, str) or not _KEY.match(key):
+        raise ValueError(f"{key!r}: not a dotted scenario key (e.g. deployment.pitch)")
+    index = None
+    if key.endswith("]"):
+        key, raw = key[:-1].split("[")
+        index = int(raw)
+    return key.split("."), index
+
+
+def resolve_key(root: Any, key: str) -> float:
+    """The nominal value of dotted ``key`` in ``root`` (a scenario or its validated fields).
+
+    ``root`` is a :class:`~airdropsim.scenario.schema.Scenario`, or the dict of already
+    validated fields a validator sees.  Raises ``ValueError`` (one line) for a key that
+    does not name a real-valued parameter.
+    """
+    parts, index = _split_key(key)
+    if parts[0] in ("integrator", "dispersion", "name"):
+        what = "[integrator] settings are shared by a batch" if parts[0] == "integrator" else ""
+        raise ValueError(f"{key}: cannot be dispersed{' (' + what + ')' if what else ''}")
+    node: Any = root
+    for i, part in enumerate(parts):
+        if isinstance(node, dict):
+            if part not in node:
+                raise ValueError(
+                    f"{key}: unknown dispersed key ({'.'.join(parts[: i + 1])} is not in the "
+                    "scenario; see 'airdropsim example')"
+                )
+            node = node[part]
+        elif isinstance(node, BaseModel):
+            if part not in type(node).model_fields:
+                raise ValueError(
+                    f"{key}: unknown dispersed key ({'.'.join(parts[: i + 1])} is not in the "
+                    "scenario; see 'airdropsim example')"
+                )
+            node = getattr(node, part)
+        else:
+            raise ValueError(f"{key}: {'.'.join(parts[:i])} is a value, not a table")
+    if isinstance(node, BaseModel | dict):
+        raise ValueError(f"{key}: is a table, not a parameter")
+    if index is not None:
+        if not isinstance(node, tuple | list):
+            raise ValueError(f"{key}: {'.'.join(parts)} is not a list, it takes no [index]")
+        if index >= len(node):
+            raise ValueError(f"{key}: index {index} out of range (length {len(node)})")
+        node = node[index]
+    elif isinstance(node, tuple | list):
+        raise ValueError(f"{key}: is a list; disperse one element, e.g. {key}[0]")
+    if isinstance(node, bool) or not isinstance(node, float):
+        raise ValueError(f"{key}: only real-valued parameters can be dispersed (got {node!r})")
+    return float(node)
+
+
+def validate_dispersion(value: Any, fields: dict[str, Any] | None) -> dict[str, Any]:
+    """Validate a ``[dispersion]`` table (the ``Scenario`` field validator calls this).
+
+    ``fields`` are the scenario's already validated fields (``None``: keys unchecked).
+    Returns ``{key: distribution}`` in the given order.
+    """
+    if not isinstance(value, dict):
+        raise ValueError("must be a table of dotted.key = distribution entries")
+    out: dict[str, Any] = {}
+    for key, spec in value.items():
+        try:
+            dist = parse_distribution(spec)
+        except ValueError as err:
+            raise ValueError(f"{key}: {err}") from None
+        if fields is not None:
+            resolve_key(fields, key)
+        out[key] = dist
+    return out
+
+
+def check_spec(scenario: Any) -> None:
+    """Checks that need the nominal values, made when a campaign starts.
+
+    A truncated normal whose ``[lo, hi]`` holds no probability about the nominal (or,
+    with ``sd = 0``, excludes it) cannot be sampled.  This is not part of the scenario's
+    validation, so that changing a nominal value (``--set wind.speed=6``) never makes a
+    deterministic scenario invalid.  Raises ``ScenarioError`` (one line).
+    """
+    from airdropsim.scenario.load import ScenarioError
+
+    for key, dist in scenario.dispersion.items():
+        if isinstance(dist, TruncNormal):
+            try:
+                dist.check_mass(resolve_key(scenario, key))
+            except ValueError as err:
+                raise ScenarioError(f"dispersion: {key}: {err}") from None
+
+
+# ----------------------------------------------------------------------------- draws
+def sample_rng(seed: int, index: int) -> np.random.Generator:
+    """Generator of sample ``index``: child ``index`` of ``SeedSequence(seed)``.
+
+    ``SeedSequence(entropy=seed, spawn_key=(index,))`` is what
+    ``SeedSequence(seed).spawn(n)[index]`` returns, for any ``n > index``.
+    """
+    if seed < 0 or index < 0:
+        raise ValueError("seed and sample index must be non-negative")
+    return np.random.default_rng(np.random.SeedSequence(entropy=int(seed), spawn_key=(int(index),)))
+
+
+def nominal_values(scenario: Any) -> dict[str, float]:
+    """The nominal value of every dispersed key of ``scenario``."""
+    return {key: resolve_key(scenario, key) for key in scenario.dispersion}
+
+
+def draw_sample(
+    spec: dict[str, Any], nominal: dict[str, float], seed: int, index: int
+) -> dict[str, float]:
+    """The values of sample ``index``: one uniform per entry, through its inverse CDF."""
+    rng = sample_rng(seed, index)
+    u = rng.random(len(spec))
+    out = {}
+    for j, (key, dist) in enumerate(spec.items()):
+        out[key] = float(dist.ppf(max(float(u[j]), _U_MIN), nominal[key]))
+    return out
+
+
+def apply_draws(data: dict[str, Any], draws: dict[str, float]) -> dict[str, Any]:
+    """A copy of the scenario dict ``data`` with the drawn values written in.
+
+    Only the tables on the drawn keys' paths are copied (``data`` is never modified).
+    The caller validates the result (:func:`validate_sample`); a bound it breaks makes
+    the sample an invalid draw.
+    """
+    out = dict(data)
+    copied: set[tuple[str, ...]] = set()
+    for key, value in draws.items():
+        parts, index = _split_key(key)
+        node = out
+        for i, part in enumerate(parts[:-1]):
+            path = tuple(parts[: i + 1])
+            if path not in copied:
+                node[part] = dict(node[part])
+                copied.add(path)
+            node = node[part]
+        if index is None:
+            node[parts[-1]] = value
+        else:
+            seq = list(node[parts[-1]])
+            seq[index] = value
+            node[parts[-1]] = seq
+    return out
+
+
+def validate_sample(data: dict[str, Any]) -> Any:
+    """Validate a sample's scenario dict (``apply_draws`` output) into a ``Scenario``.
+
+    As ``load.validate`` without its NaN/inf walk: the base scenario was checked and
+    every drawn value is finite.  Raises ``ScenarioError`` (one line).
+    """
+    from airdropsim.scenario.load import ScenarioError, _format_validation_error
+    from airdropsim.scenario.schema import Scenario
+
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        raise ScenarioError(_format_validation_error(err)) from None
+
+
+# ----------------------------------------------------------------- the reference spec
+#: The reference dispersion (assumed values; the paper gives none).  One sigma each:
+#:
+#: * carrier speed hold 2 m/s (a small carrier's airspeed control, gusts);
+#: * ejection (compressed-air) speed 1 m/s of the nominal 10 m/s, and 0.5 m/s of
+#:   sideways ejection from carrier sideslip;
+#: * ejection attitude 3 deg in pitch and yaw, 5 deg in roll (tube alignment, carrier
+#:   attitude at the command);
+#: * canopy drag coefficient 0.04 (about 5 %, the scatter of small canopies' C_D0 between
+#:   packs and tests);
+#: * UAV mass 0.1 kg (payload and battery), canopy mass 0.01 kg;
+#: * release-mechanism delay 0.05 s about its 0.2 s nominal, within 0.1-0.4 s (servo
+#:   hook timing and the detection latency, see ``release.mechanism_delay``);
+#: * steady wind: 0.5 m/s about the nominal speed, truncated to the schema's [0, 60] m/s;
+#:   about the calm reference a half-normal (calm air, Beaufort 0-1: the paper's
+#:   windless setting with a residual), from any direction.  (For a windy nominal give
+#:   your own spec: a known wind has a known direction.)
+#:   The dispersion is wind-dominated: a crosswind above ~1 m/s keeps the cross-track
+#:   speed criterion from ever holding, and the UAV drifts with the air under the
+#:   canopy and during its fall.
+REFERENCE_DISPERSION: dict[str, Normal | Uniform | TruncNormal] = {
+    "deployment.horizontal_speed": Normal(sd=2.0),
+    "deployment.descent_rate": Normal(sd=1.0),
+    "deployment.cross_track_speed": Normal(sd=0.5),
+    "deployment.pitch": Normal(sd=3.0),
+    "deployment.yaw": Normal(sd=3.0),
+    "deployment.roll": Normal(sd=5.0),
+    "parachute.drag_coefficient": Normal(sd=0.04),
+    "uav.mass": Normal(sd=0.1),
+    "parachute.mass": Normal(sd=0.01),
+    "release.mechanism_delay": TruncNormal(sd=0.05, lo=0.1, hi=0.4),
+    "wind.speed": TruncNormal(sd=0.5, lo=0.0, hi=60.0),
+    "wind.from_heading": Uniform(lo=-180.0, hi=180.0),
+}
