@@ -43,8 +43,9 @@ Chunks, workers and reproducibility
     integrator's threads on all cores), or as tasks on a ``dask.distributed`` cluster
     (``--scheduler`` / ``--cluster local:K``).  Single-threaded processes are the
     default because they also spread the per-sample Python work (draws, validation,
-    release detection) over the cores and degrade gracefully on a loaded machine,
-    where spinning OpenMP threads do not.  The driver writes each finished
+    release detection) over the cores and share a busy machine better: on an idle
+    2-core machine both reach about 500 samples/s, but with other jobs on the cores the
+    threaded batch was measured no faster than a single thread.  The driver writes each finished
     chunk to ``DIR/chunks/`` at once (workers need no shared disk); ``--resume`` skips
     the chunks already there.  Since a sample's draws depend only on ``(seed, index)``
     and the batch integrator never lets samples interact, every sample gives the same

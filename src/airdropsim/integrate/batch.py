@@ -28,10 +28,10 @@ Method
 Per-sample status (:data:`STATUS_NAMES`): 0 ground contact, 1 ``t_end`` reached, 2
 failure, 3 ``max_steps`` exceeded, 4 the release watch fired (below).  A failure is a
 step-size underflow, a non-finite initial derivative, or an accepted state that is
-non-finite or exceeds ``blowup`` (2e6, as ``solve.integrate``).  A trial step with a non-finite error is rejected with
-the smallest factor, as scipy does, so a sample that stays NaN fails by underflow
-after a few dozen cheap rejections; an exception inside a right-hand side (e.g. a
-singular mass matrix) counts as NaN.  Only that sample stops.
+non-finite or exceeds ``blowup`` (2e6, as ``solve.integrate``).  A trial step with a
+non-finite error is rejected with the smallest factor, as scipy does, so a sample that
+stays NaN fails by underflow after a few dozen cheap rejections; an exception inside a
+right-hand side (e.g. a singular mass matrix) counts as NaN.  Only that sample stops.
 
 Model dispatch
 --------------
