@@ -900,7 +900,7 @@ def canopy_history(
 ) -> dict[str, np.ndarray]:
     """The canopy's loads along multibody states ``y`` (n, 34), as fit-data columns.
 
-    Calls ``physics.canopy.canopy_loads`` exactly as ``models.multibody.rhs`` does
+    Calls ``models.loads.chute_loads``, as ``models.multibody.rhs`` does
     (relative wind at the canopy centre, density at its height).  ``turbulence`` is
     the ``(t0, dt, table)`` of the run; default: the scenario's own seeded table, the
     one ``integrate`` uses.
@@ -909,8 +909,8 @@ def canopy_history(
     """
     from airdropsim.models import layout as L
     from airdropsim.models import multibody, system
+    from airdropsim.models.loads import chute_loads
     from airdropsim.models.params import pack_params
-    from airdropsim.physics.canopy import canopy_loads
     from airdropsim.physics.wind import wind_at
 
     p = pack_params(scenario)
@@ -934,27 +934,14 @@ def canopy_history(
         rho = multibody.air_density(p, h_can)
         wind = wind_at(float(t[i]), h_can, wp, t0, dt, table)
         v_rel = c_nc.T @ (v_can - wind)
-        canopy_loads(
+        chute_loads(
+            p,
             v_rel,
             rho,
-            p[L.P_CH_AREA],
-            p[L.P_CH_DIAMETER],
-            p[L.P_CH_CD0],
-            p[L.P_CH_CNA],
-            int(p[L.P_CH_STABILITY]),
-            p[L.P_CH_TRIM],
-            p[L.P_CH_CM0],
+            1.0,
             p[L.P_MODES_ON] > 0.5,
             yi[L.S_MODE_Q : L.S_MODE_Q + 6],
             yi[L.S_MODE_QD : L.S_MODE_QD + 6],
-            p[L.P_MODE_DIR : L.P_MODE_DIR + 6],
-            p[L.P_PARTICIPATION : L.P_PARTICIPATION + 6],
-            p[L.P_ETA : L.P_ETA + 6],
-            p[L.P_ETA_ASYM],
-            p[L.P_CD_I : L.P_CD_I + 6],
-            p[L.P_CDR_I : L.P_CDR_I + 6],
-            p[L.P_CL_I : L.P_CL_I + 6],
-            p[L.P_CM_I : L.P_CM_I + 6],
             force,
             moment,
             modal,

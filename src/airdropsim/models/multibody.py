@@ -14,12 +14,12 @@ import numpy as np
 
 from airdropsim.models import layout as L
 from airdropsim.models._generated.multibody_eom import dcm_uav_chute, mass_forcing
+from airdropsim.models.loads import chute_loads, uav_folded_loads
 from airdropsim.physics.apparent_mass import apparent_inertia, apparent_mass
 from airdropsim.physics.atmosphere import isa_density
-from airdropsim.physics.canopy import canopy_loads, modal_accelerations
+from airdropsim.physics.canopy import modal_accelerations
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.physics.rotation import quat_rate, quat_to_dcm
-from airdropsim.physics.uav_aero import folded_uav_loads
 from airdropsim.physics.wind import wind_at
 
 
@@ -218,21 +218,7 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
             + c_nc[1, i] * (v_can[1] - wind_c[1])
             + c_nc[2, i] * (v_can[2] - wind_c[2])
         )
-    folded_uav_loads(
-        v_rel_u,
-        y[L.S_W_UAV : L.S_W_UAV + 3],
-        rho_u,
-        p[L.P_UAV_LENGTH],
-        p[L.P_UAV_DIAMETER],
-        p[L.P_UAV_CA],
-        p[L.P_UAV_CNA],
-        p[L.P_UAV_CDC],
-        p[L.P_UAV_XCP],
-        p[L.P_UAV_CMQ],
-        p[L.P_UAV_CLP],
-        f_u,
-        t_u,
-    )
+    uav_folded_loads(p, v_rel_u, y[L.S_W_UAV : L.S_W_UAV + 3], rho_u, f_u, t_u)
     q_m = y[L.S_MODE_Q : L.S_MODE_Q + 6]
     qd_m = y[L.S_MODE_QD : L.S_MODE_QD + 6]
     modes_on = p[L.P_MODES_ON] > 0.5
@@ -240,31 +226,7 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     f_infl, df_infl = inflation_factor(
         t, p[L.P_INFL_T0], p[L.P_INFL_TF], p[L.P_INFL_EXP], p[L.P_INFL_F0]
     )
-    canopy_loads(
-        v_rel_c,
-        rho_c,
-        p[L.P_CH_AREA] * f_infl,
-        p[L.P_CH_DIAMETER],
-        p[L.P_CH_CD0],
-        p[L.P_CH_CNA],
-        int(p[L.P_CH_STABILITY]),
-        p[L.P_CH_TRIM],
-        p[L.P_CH_CM0],
-        modes_on,
-        q_m,
-        qd_m,
-        p[L.P_MODE_DIR : L.P_MODE_DIR + 6],
-        p[L.P_PARTICIPATION : L.P_PARTICIPATION + 6],
-        p[L.P_ETA : L.P_ETA + 6],
-        p[L.P_ETA_ASYM],
-        p[L.P_CD_I : L.P_CD_I + 6],
-        p[L.P_CDR_I : L.P_CDR_I + 6],
-        p[L.P_CL_I : L.P_CL_I + 6],
-        p[L.P_CM_I : L.P_CM_I + 6],
-        f_c,
-        t_c,
-        f_modal,
-    )
+    chute_loads(p, v_rel_c, rho_c, f_infl, modes_on, q_m, qd_m, f_c, t_c, f_modal)
 
     kp[:] = p[: L.N_KERNEL_PARAMS]
     if p[L.P_CH_APPARENT] > 0.5:

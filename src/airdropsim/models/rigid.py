@@ -13,12 +13,11 @@ import numpy as np
 
 from airdropsim.models import layout as L
 from airdropsim.models._generated.rigid_eom import mass_forcing
+from airdropsim.models.loads import chute_loads, uav_folded_loads
 from airdropsim.models.multibody import _cross, _mtv, _mv, _solve_spd, air_density
 from airdropsim.physics.apparent_mass import apparent_inertia, apparent_mass
-from airdropsim.physics.canopy import canopy_loads
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.physics.rotation import quat_rate, quat_to_dcm
-from airdropsim.physics.uav_aero import folded_uav_loads
 from airdropsim.physics.wind import wind_at
 
 
@@ -49,21 +48,7 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     v_c = v + tmp
     f_u = np.empty(3)
     t_u = np.empty(3)
-    folded_uav_loads(
-        v_u - wind_u,
-        w,
-        rho_u,
-        p[L.P_UAV_LENGTH],
-        p[L.P_UAV_DIAMETER],
-        p[L.P_UAV_CA],
-        p[L.P_UAV_CNA],
-        p[L.P_UAV_CDC],
-        p[L.P_UAV_XCP],
-        p[L.P_UAV_CMQ],
-        p[L.P_UAV_CLP],
-        f_u,
-        t_u,
-    )
+    uav_folded_loads(p, v_u - wind_u, w, rho_u, f_u, t_u)
     f_c = np.empty(3)
     t_c = np.empty(3)
     f_modal = np.empty(6)
@@ -72,31 +57,9 @@ def rhs(t, y, p, wind_p, turb_t0, turb_dt, turb_table, dydt):
     f_infl, df_infl = inflation_factor(
         t, p[L.P_INFL_T0], p[L.P_INFL_TF], p[L.P_INFL_EXP], p[L.P_INFL_F0]
     )
-    canopy_loads(
-        v_c - wind_c,
-        rho_c,
-        p[L.P_CH_AREA] * f_infl,
-        p[L.P_CH_DIAMETER],
-        p[L.P_CH_CD0],
-        p[L.P_CH_CNA],
-        int(p[L.P_CH_STABILITY]),
-        p[L.P_CH_TRIM],
-        p[L.P_CH_CM0],
-        False,  # a rigid canopy has no modes
-        zeros6,  # q_modal
-        zeros6,  # qd_modal
-        zeros6,  # direction
-        zeros6,  # participation
-        zeros6,  # eta
-        0.0,  # eta_asym
-        zeros6,  # cd_i
-        zeros6,  # cdr_i
-        zeros6,  # cl_i
-        zeros6,  # cm_i
-        f_c,
-        t_c,
-        f_modal,
-    )
+    chute_loads(
+        p, v_c - wind_c, rho_c, f_infl, False, zeros6, zeros6, f_c, t_c, f_modal
+    )  # no modes
     kp = np.empty(7)
     kp[0] = p[L.P_M_TOTAL]
     kp[1] = p[L.P_RB_I_AX]
