@@ -74,6 +74,7 @@ import math
 import os
 import shutil
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -769,13 +770,14 @@ def parse_cluster(text: str) -> int:
     return k
 
 
-class _Executor:
+class _Executor(ABC):
     """Runs chunk tasks and yields ``(task, columns)`` as they finish."""
 
+    @abstractmethod
     def run(self, tasks: list[ChunkTask]) -> Iterator[tuple[ChunkTask, dict]]:
-        raise NotImplementedError
+        """Run ``tasks``; yield each with its result columns as it finishes."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - an optional hook; the in-process executor needs none
         """Stop: cancel pending work."""
 
 

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import math
 import re
+from abc import abstractmethod
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -90,8 +91,9 @@ def ndtri(p: float) -> float:
 class _Dist(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    def to_text(self) -> str:  # pragma: no cover - overridden
-        raise NotImplementedError
+    @abstractmethod
+    def to_text(self) -> str:
+        """The distribution as spec text, e.g. ``normal(nominal, 0.5)``."""
 
 
 def _num(x: float | str) -> str:
