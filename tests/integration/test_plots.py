@@ -3,20 +3,16 @@
 from __future__ import annotations
 
 import ast
-import struct
 import threading
 from pathlib import Path
 
-import matplotlib.image as mpimg
 import pytest
 
 import airdropsim.report.plots as plots_module
 from airdropsim.integrate.solve import simulate
 from airdropsim.report.plots import plot_model_comparison, plot_trajectory
 from airdropsim.scenario.load import reference_scenario
-
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-MIN_WIDTH, MIN_HEIGHT = 800, 600
+from tests.reference.png import assert_png
 
 
 @pytest.fixture(scope="module")
@@ -24,24 +20,6 @@ def short_runs():
     """Runs of the reference scenario with each model, cut at 15 s."""
     scenario = reference_scenario(["integrator.t_end=15"])
     return {model: simulate(scenario, model) for model in ("multibody", "rigid", "pointmass")}
-
-
-def png_size(path: Path) -> tuple[int, int]:
-    """(width, height) in pixels from the IHDR chunk; asserts the PNG signature."""
-    head = path.read_bytes()[:24]
-    assert head[:8] == PNG_SIGNATURE, f"{path} is not a PNG"
-    assert head[12:16] == b"IHDR"
-    return struct.unpack(">II", head[16:24])
-
-
-def assert_png(path: Path) -> None:
-    assert path.is_file()
-    width, height = png_size(path)
-    assert width > MIN_WIDTH and height > MIN_HEIGHT
-    pixels = mpimg.imread(path)
-    assert pixels.shape[:2] == (height, width)
-    # something was drawn: the image is not a single flat colour
-    assert pixels.std() > 0.01
 
 
 def test_trajectory_plot_multibody(tmp_path, short_runs):

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import ast
-import struct
 from pathlib import Path
 
-import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
@@ -18,9 +16,7 @@ from airdropsim.report.sweep_plots import (
     plot_sweep_trajectories,
 )
 from airdropsim.scenario.load import reference_scenario
-
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-MIN_WIDTH, MIN_HEIGHT = 800, 600
+from tests.reference.png import assert_png
 
 
 @pytest.fixture(scope="module")
@@ -34,24 +30,6 @@ def paper_sweep():
 def vary_sweep():
     """A one-axis ``--vary``-style sweep over a key that is not a paper axis."""
     return run_sweep(reference_scenario([]), {"parachute.mass": [0.08, 0.12]}, workers=2)
-
-
-def png_size(path: Path) -> tuple[int, int]:
-    """(width, height) in pixels from the IHDR chunk; asserts the PNG signature."""
-    head = path.read_bytes()[:24]
-    assert head[:8] == PNG_SIGNATURE, f"{path} is not a PNG"
-    assert head[12:16] == b"IHDR"
-    return struct.unpack(">II", head[16:24])
-
-
-def assert_png(path: Path) -> None:
-    assert path.is_file()
-    width, height = png_size(path)
-    assert width > MIN_WIDTH and height > MIN_HEIGHT
-    pixels = mpimg.imread(path)
-    assert pixels.shape[:2] == (height, width)
-    # something was drawn: the image is not a single flat colour
-    assert pixels.std() > 0.01
 
 
 def test_paper_sweep_has_expected_shape(paper_sweep):

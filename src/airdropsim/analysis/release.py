@@ -223,6 +223,10 @@ class ReleasePoint:
     least_overlap: str | None = None
 
 
+#: Criteria that must hold strictly (the paper's |theta| < 5 deg and vx < 3 m/s).
+_STRICT = ("pitch", "along_track_speed")
+
+
 def criteria_margins(
     pitch_deviation_deg: ArrayLike,
     vx: ArrayLike,
@@ -302,14 +306,11 @@ def criteria_mask(
     ValueError
         If the arrays are not 1-D of equal length or contain non-finite values.
     """
-    crit = ReleaseCriteria() if criteria is None else criteria
-    pitch, vx_, vz_, descent = _validate(pitch_deviation_deg, vx, vz, descent_rate)
+    margins = criteria_margins(pitch_deviation_deg, vx, vz, descent_rate, criteria)
+    # the sign of a difference of floats is exact, so these equal the direct comparisons
     return {
-        "pitch": np.abs(pitch) < crit.pitch_max_deg,
-        "along_track_speed": vx_ < crit.along_track_speed_max,
-        "cross_track_speed": np.abs(vz_) <= crit.cross_track_speed_max,
-        "descent_rate_min": descent >= crit.descent_rate_min,
-        "descent_rate_max": descent <= crit.descent_rate_max,
+        name: (margin > 0.0 if name in _STRICT else margin >= 0.0)
+        for name, margin in margins.items()
     }
 
 
