@@ -306,7 +306,7 @@ def riser_force(t, y, p, wind_p, turb_t0, turb_dt, turb_table):
     w_r = w_b + y[L.S_BEARING_RATE] * x_b
     _cross(w_b, y[L.S_BEARING_RATE] * x_b, tmp)
     alpha_r = alpha_b + ud[6] * x_b + tmp
-    w_rel = c_nc @ y[L.S_W_REL : L.S_W_REL + 3]
+    w_rel = c_nc @ y[L.S_W_REL : L.S_W_REL + 3].copy()  # contiguous for numba matmul
     _cross(w_r, w_rel, tmp)
     alpha_c = alpha_r + c_nc @ ud[7:10] + tmp
     _cross(alpha_c, r_can, tmp)
