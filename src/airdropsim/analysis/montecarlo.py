@@ -15,8 +15,13 @@ One *sample* is the deterministic scenario with the draws of its index written i
 4. **After release**, end point ``folded_fall`` (``integrate/post_release.py``): the
    UAV alone falls to the ground as a free folded rigid body (point mass for the
    ``pointmass`` descent); its ground contact is the impact point and impact state.
-   Wing deployment and pull-up (mission phases) will be further end points behind the
-   same seam (:func:`airdropsim.integrate.post_release.fall_model`).
+
+End point ``level_flight``: the whole mission instead (``analysis/mission_samples.py``):
+ejection, line stretch, inflation, descent to the (continuous, dwell-verified) release
+event, the mechanism delay, wing deployment and the pull-up, to the point where level
+flight is reached -- the phases, hand-offs and events of ``integrate/phases.py``.  Either
+way the campaign's end point is the ``end_x``/``end_z`` columns that the statistics,
+the success test and the figure read.
 
 Engines
     ``batch`` (default) integrates a chunk of samples at once with the compiled
@@ -84,10 +89,16 @@ import numpy as np
 
 from airdropsim.analysis.descent import release_criteria
 from airdropsim.analysis.dispersion_stats import impact_statistics, wilson_interval
+from airdropsim.analysis.mission_samples import (
+    MISSION_END_POINT,
+    groups,
+    run_mission_sample,
+    run_missions_batch,
+)
 from airdropsim.analysis.release import find_release
-from airdropsim.integrate import batch
+from airdropsim.analysis.sample_result import RESULT_KEYS, empty_result, fail
+from airdropsim.integrate import batch, post_release
 from airdropsim.integrate.post_release import (
-    END_POINTS,
     cut_state,
     fall_model,
     release_signals,
@@ -102,7 +113,6 @@ from airdropsim.models import system
 from airdropsim.models.params import pack_params
 from airdropsim.models.system import get_model, wind_params
 from airdropsim.results.campaign import (
-    SAMPLE_COLUMNS,
     CampaignResult,
     chunk_path,
     concat_columns,
@@ -137,6 +147,9 @@ __all__ = [
 ]
 
 ENGINES = ("batch", "scipy")
+#: End points of a sample: the folded fall to the ground, or the whole mission to level
+#: flight (``analysis/mission_samples.py``).
+END_POINTS = (*post_release.END_POINTS, MISSION_END_POINT)
 DEFAULT_CHUNK_SIZE = 256
 #: Test hook: the driver exits (status 75, no clean-up) after writing this many chunks,
 #: as a killed run would.
@@ -149,13 +162,10 @@ FAILURES = {
     "numerical": "the integration failed (blow-up, non-finite state, step limit)",
     "ground_before_cut": "ground contact during the release-mechanism delay",
     "no_impact": "the fall did not reach the ground within integrator.t_end",
+    "ground_impact": "mission: the ground before level flight (ejection to pull-up)",
+    "no_level_flight": "mission: no level flight within flight.pullup.duration of the cut",
     "error": "an unexpected exception in the pipeline (a bug: please report it)",
 }
-
-_RESULT_KEYS = [k for k in SAMPLE_COLUMNS if k not in ("index",)]
-_FLOAT_KEYS = [
-    k for k in _RESULT_KEYS if k not in ("status", "failure") and not k.endswith("evaluations")
-]
 
 
 class CampaignError(ValueError):
@@ -198,6 +208,16 @@ class Campaign:
                 f"integrator.method: the batch engine is RK45 only (scenario asks "
                 f"{self.scenario.integrator.method}); use --engine scipy"
             )
+        pullup = self.scenario.flight.pullup
+        if (
+            self.engine == "batch"
+            and self.end_point == MISSION_END_POINT
+            and (pullup.method != "RK45")
+        ):
+            raise CampaignError(
+                f"flight.pullup.method: the batch engine is RK45 only (scenario asks "
+                f"{pullup.method}); use --engine scipy"
+            )
 
     def identity(self) -> dict[str, Any]:
         return {
@@ -219,20 +239,6 @@ class Campaign:
 
 
 # ---------------------------------------------------------------------- one sample
-def _empty_result() -> dict[str, Any]:
-    out: dict[str, Any] = dict.fromkeys(_FLOAT_KEYS, math.nan)
-    out["descent_rhs_evaluations"] = 0
-    out["fall_rhs_evaluations"] = 0
-    out["status"] = "ok"
-    out["failure"] = ""
-    return out
-
-
-def _fail(res: dict[str, Any], category: str, reason: str) -> None:
-    res["failure"] = category
-    res["status"] = f"{category}: {' '.join(str(reason).split())}"
-
-
 def _watch_row(s: Scenario) -> np.ndarray:
     r = s.release
     w = np.empty(batch.WATCH_SIZE)
@@ -303,6 +309,7 @@ def _impact(res: dict[str, Any], fall: str, t_imp: float, y_imp: np.ndarray, p_f
     res["impact_vz"] = float(st["vz"][0])
     res["impact_speed"] = float(math.sqrt(st["vx"][0] ** 2 + st["vy"][0] ** 2 + st["vz"][0] ** 2))
     res["impact_pitch"] = float(st["pitch"][0])
+    res["end_t"], res["end_x"], res["end_z"] = res["impact_t"], res["impact_x"], res["impact_z"]
 
 
 def _batch_failure(stage: str, status: int, t: float) -> str:
@@ -314,13 +321,6 @@ def _batch_failure(stage: str, status: int, t: float) -> str:
     )
 
 
-def _groups(turbs: list) -> list[tuple[np.ndarray, Any]]:
-    """Samples sharing one turbulence argument: all (no turbulence) or one each."""
-    if all(tb is None for tb in turbs):
-        return [(np.arange(len(turbs)), None)]
-    return [(np.array([j]), tb) for j, tb in enumerate(turbs)]
-
-
 def _run_batch(
     scenarios: list[Scenario], model: str, end_point: str, threads: int | None
 ) -> list[dict[str, Any]]:
@@ -328,7 +328,7 @@ def _run_batch(
     m = get_model(model)
     fall = fall_model(end_point, model)
     n = len(scenarios)
-    results = [_empty_result() for _ in range(n)]
+    results = [empty_result() for _ in range(n)]
     ig = scenarios[0].integrator
     params = np.stack([pack_params(s) for s in scenarios])
     winds = np.stack([wind_params(s) for s in scenarios])
@@ -347,7 +347,7 @@ def _run_batch(
     y_rel = np.full((n, m.state_size), np.nan)
     t_rel = np.full(n, np.nan)
     released = np.zeros(n, dtype=bool)
-    for idx, turb in _groups(turbs):
+    for idx, turb in groups(turbs):
         r1 = batch.integrate_batch(
             model,
             y0[idx],
@@ -373,12 +373,12 @@ def _run_batch(
                 y_rel[j] = rows[i_rel]
                 t_rel[j] = t[i_rel]
             elif st in (batch.STATUS_FAILED, batch.STATUS_MAX_STEPS):
-                _fail(res, "numerical", _batch_failure("descent", st, float(r1.t_final[a])))
+                fail(res, "numerical", _batch_failure("descent", st, float(r1.t_final[a])))
             elif st == batch.STATUS_WATCH:  # cannot happen: the watch is stricter
-                _fail(res, "numerical", "release watch fired but the detector found no release")
+                fail(res, "numerical", "release watch fired but the detector found no release")
             else:
                 how = "ground contact" if st == batch.STATUS_GROUND else "integrator.t_end"
-                _fail(res, "no_release", _no_release_reason(s, model, t, rows, params[j], how))
+                fail(res, "no_release", _no_release_reason(s, model, t, rows, params[j], how))
 
     # 2. the mechanism delay, still under the canopy
     delay = np.array([s.release.mechanism_delay for s in scenarios])
@@ -387,7 +387,7 @@ def _run_batch(
     has_cut = released.copy()
     delayed = np.array([released[j] and _has_delay(t_rel[j], delay[j]) for j in range(n)])
     sel = np.flatnonzero(delayed)
-    for gi, turb in _groups([turbs[j] for j in sel]):
+    for gi, turb in groups([turbs[j] for j in sel]):
         idx = sel[gi]
         r2 = batch.integrate_batch(
             model,
@@ -409,20 +409,20 @@ def _run_batch(
                 continue
             has_cut[j] = False
             if st == batch.STATUS_GROUND:
-                _fail(
+                fail(
                     res,
                     "ground_before_cut",
                     f"ground contact at t = {r2.t_final[a]:.4g} s, {delay[j]:.3g} s delay after "
                     f"the release at t = {t_rel[j]:.4g} s",
                 )
             else:
-                _fail(res, "numerical", _batch_failure("delay", st, float(r2.t_final[a])))
+                fail(res, "numerical", _batch_failure("delay", st, float(r2.t_final[a])))
     for j in np.flatnonzero(has_cut):
         _cut(results[j], model, t_cut[j], y_cut[j], params[j])
 
     # 3. the folded fall to the ground
     sel = np.flatnonzero(has_cut)
-    for gi, turb in _groups([turbs[j] for j in sel]):
+    for gi, turb in groups([turbs[j] for j in sel]):
         idx = sel[gi]
         p_fall = uav_only_params(params[idx])
         r3 = batch.integrate_batch(
@@ -443,28 +443,28 @@ def _run_batch(
                 _impact(res, fall, float(r3.t_final[a]), r3.y_final[a], p_fall[a])
             elif st == batch.STATUS_T_END:
                 h = uav_state(fall, r3.y_final[a : a + 1], p_fall[a])["y"][0]
-                _fail(
+                fail(
                     res,
                     "no_impact",
                     f"still {h:.4g} m above the ground {ig.t_end:g} s after the cut "
                     "(raise integrator.t_end)",
                 )
             else:
-                _fail(res, "numerical", _batch_failure("fall", st, float(r3.t_final[a])))
+                fail(res, "numerical", _batch_failure("fall", st, float(r3.t_final[a])))
     return results
 
 
 def _run_scipy_one(s: Scenario, model: str, end_point: str) -> dict[str, Any]:
     """The same pipeline for one sample with ``solve.integrate`` (the reference)."""
     fall = fall_model(end_point, model)
-    res = _empty_result()
+    res = empty_result()
     p = pack_params(s)
     turb = _turbulence(s) or system.no_turbulence()
     ig = s.integrator
     try:
         raw = solve_integrate(s, model, params=p, turbulence=turb)
     except SimulationError as err:
-        _fail(res, "numerical", f"descent: {err}")
+        fail(res, "numerical", f"descent: {err}")
         return res
     res["descent_rhs_evaluations"] = int(raw.nfev)
     k = len(raw.t) - 1 if raw.status == "ground" else len(raw.t)  # grid rows only
@@ -472,7 +472,7 @@ def _run_scipy_one(s: Scenario, model: str, end_point: str) -> dict[str, Any]:
     i_rel = _release(res, s, model, t, rows, p)
     if i_rel is None:
         how = "ground contact" if raw.status == "ground" else "integrator.t_end"
-        _fail(res, "no_release", _no_release_reason(s, model, t, rows, p, how))
+        fail(res, "no_release", _no_release_reason(s, model, t, rows, p, how))
         return res
     y_cut, t_cut = rows[i_rel], float(t[i_rel])
     delay = s.release.mechanism_delay
@@ -480,11 +480,11 @@ def _run_scipy_one(s: Scenario, model: str, end_point: str) -> dict[str, Any]:
         try:
             raw2 = scipy_delay(s, model, y_cut, t_cut, delay, p, turb)
         except SimulationError as err:
-            _fail(res, "numerical", f"delay: {err}")
+            fail(res, "numerical", f"delay: {err}")
             return res
         res["fall_rhs_evaluations"] += int(raw2.nfev)
         if raw2.status == "ground":
-            _fail(
+            fail(
                 res,
                 "ground_before_cut",
                 f"ground contact at t = {raw2.t[-1]:.4g} s, {delay:.3g} s delay after the "
@@ -496,13 +496,13 @@ def _run_scipy_one(s: Scenario, model: str, end_point: str) -> dict[str, Any]:
     try:
         raw3 = scipy_fall(s, model, cut_state(model, y_cut[None, :], p)[0], t_cut, p, turb)
     except SimulationError as err:
-        _fail(res, "numerical", f"fall: {err}")
+        fail(res, "numerical", f"fall: {err}")
         return res
     res["fall_rhs_evaluations"] += int(raw3.nfev)
     p_fall = uav_only_params(p)
     if raw3.status != "ground":
         h = uav_state(fall, raw3.y[-1:], p_fall)["y"][0]
-        _fail(
+        fail(
             res,
             "no_impact",
             f"still {h:.4g} m above the ground {ig.t_end:g} s after the cut "
@@ -526,15 +526,27 @@ def simulate_samples(
     """
     if not scenarios:
         return []
+    mission = end_point == MISSION_END_POINT
     if engine == "scipy":
+        if mission:
+            return [_guarded(run_mission_sample, s, model) for s in scenarios]
         return [_guarded(_run_scipy_one, s, model, end_point) for s in scenarios]
     ig = scenarios[0].integrator
     if any(s.integrator != ig for s in scenarios[1:]):
         raise CampaignError("all samples of a batch need the same [integrator] settings")
+    pu = scenarios[0].flight.pullup
+    if mission and any(s.flight.pullup != pu for s in scenarios[1:]):
+        raise CampaignError("all samples of a batch need the same [flight.pullup] settings")
+
+    def run(batch_of: list[Scenario], n_threads: int | None) -> list[dict[str, Any]]:
+        if mission:
+            return run_missions_batch(batch_of, model, n_threads)
+        return _run_batch(batch_of, model, end_point, n_threads)
+
     try:
-        return _run_batch(scenarios, model, end_point, threads)
+        return run(scenarios, threads)
     except Exception:  # never lose a chunk: find the failing samples one by one
-        return [_guarded(lambda s: _run_batch([s], model, end_point, 1)[0], s) for s in scenarios]
+        return [_guarded(lambda s: run([s], 1)[0], s) for s in scenarios]
 
 
 def _guarded(fn: Callable[..., dict[str, Any]], *args: Any) -> dict[str, Any]:
@@ -542,8 +554,8 @@ def _guarded(fn: Callable[..., dict[str, Any]], *args: Any) -> dict[str, Any]:
     try:
         return fn(*args)
     except Exception as err:  # a bug: recorded, and the campaign goes on
-        res = _empty_result()
-        _fail(res, "error", f"{type(err).__name__}: {err}")
+        res = empty_result()
+        fail(res, "error", f"{type(err).__name__}: {err}")
         return res
 
 
@@ -603,8 +615,8 @@ def run_chunk(task: ChunkTask, threads: int | None = 1) -> dict[str, np.ndarray]
         try:
             sc = validate_sample(apply_draws(data, d))
         except ScenarioError as err:
-            res = _empty_result()
-            _fail(res, "invalid_draw", str(err))
+            res = empty_result()
+            fail(res, "invalid_draw", str(err))
             results.append(res)
             scenarios.append(None)
             continue
@@ -621,7 +633,7 @@ def run_chunk(task: ChunkTask, threads: int | None = 1) -> dict[str, np.ndarray]
     cols: dict[str, np.ndarray] = {"index": np.array(indices, dtype=np.int64)}
     for key in keys:
         cols[key] = np.array([d[key] for d in draws], dtype=float)
-    for key in _RESULT_KEYS:
+    for key in RESULT_KEYS:
         values = [r[key] for r in results]
         if key in ("status", "failure"):
             cols[key] = np.array(values, dtype=str)
@@ -670,7 +682,7 @@ def run_nominal(campaign: Campaign) -> dict[str, Any]:
 # ------------------------------------------------------------------------- summary
 def _successes(cols: dict[str, np.ndarray], centre, tolerance: float) -> np.ndarray:
     ok = np.asarray(cols["status"]) == "ok"
-    d = np.hypot(cols["impact_x"] - centre[0], cols["impact_z"] - centre[1])
+    d = np.hypot(cols["end_x"] - centre[0], cols["end_z"] - centre[1])
     return ok & (d <= tolerance)
 
 
@@ -687,14 +699,16 @@ def summarize(
     status = np.asarray(cols["status"])
     failure = np.asarray(cols["failure"])
     ok = status == "ok"
-    x, z = cols["impact_x"][ok], cols["impact_z"][ok]
+    x, z = cols["end_x"][ok], cols["end_z"][ok]
+    mission = campaign.end_point == MISSION_END_POINT
+    what = "level-flight point" if mission else "impact point"
     nominal_ok = nominal.get("status") == "ok"
     if nominal_ok:
-        centre = (float(nominal["impact_x"]), float(nominal["impact_z"]))
-        reference = "nominal impact point (the undispersed scenario)"
+        centre = (float(nominal["end_x"]), float(nominal["end_z"]))
+        reference = f"nominal {what} (the undispersed scenario)"
     else:
         centre = (float(np.mean(x)), float(np.mean(z))) if x.size else (math.nan, math.nan)
-        reference = f"mean impact point (the nominal run failed: {nominal.get('status')})"
+        reference = f"mean {what} (the nominal run failed: {nominal.get('status')})"
     stats = impact_statistics(x, z, centre if nominal_ok else None)
     succ = _successes(cols, centre, campaign.tolerance)
     s = int(succ.sum())
@@ -743,8 +757,14 @@ def summarize(
         "success_wilson_95": [lo, hi],
         "success_wilson_half_width": 0.5 * (hi - lo),
         "success_definition": (
-            "status ok (release criteria met, ground reached) and impact within "
-            f"{campaign.tolerance:g} m of the {reference.split(' (')[0]}; over all samples"
+            (
+                "status ok (release criteria met, level flight reached above the ground) "
+                "and the level-flight point"
+                if mission
+                else "status ok (release criteria met, ground reached) and impact"
+            )
+            + f" within {campaign.tolerance:g} m of the {reference.split(' (')[0]}; "
+            "over all samples"
         ),
         "success_given_release": {
             "released": n_rel,
@@ -997,9 +1017,7 @@ def run_campaign(
 
     # the nominal run also loads the compiled kernels before any worker is forked
     nominal = run_nominal(campaign)
-    centre = (
-        (nominal["impact_x"], nominal["impact_z"]) if nominal["status"] == "ok" else (None, None)
-    )
+    centre = (nominal["end_x"], nominal["end_z"]) if nominal["status"] == "ok" else (None, None)
     stop_at: int | None = None
     ci_state = {"next": 0, "n": 0, "s": 0}
 

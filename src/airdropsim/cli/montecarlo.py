@@ -16,6 +16,7 @@ import typer
 
 from airdropsim.analysis.montecarlo import (
     DEFAULT_CHUNK_SIZE,
+    END_POINTS,
     ENGINES,
     Campaign,
     CampaignError,
@@ -36,7 +37,6 @@ from airdropsim.cli.common import (
     note,
     scenario_from,
 )
-from airdropsim.integrate.post_release import END_POINTS
 from airdropsim.models.system import get_model
 from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
 from airdropsim.results.campaign import write_json
@@ -97,7 +97,13 @@ def montecarlo(
         str, typer.Option("--engine", help=f"integrator: {', '.join(ENGINES)} (scipy: reference)")
     ] = "batch",
     end_point: Annotated[
-        str, typer.Option("--end-point", help=f"after release: {', '.join(END_POINTS)}")
+        str,
+        typer.Option(
+            "--end-point",
+            help=f"{', '.join(END_POINTS)} (folded_fall: the descent from the deployment state "
+            "and the folded UAV's impact; level_flight: the whole mission, ejection to level "
+            "flight)",
+        ),
     ] = "folded_fall",
     chunk_size: Annotated[
         int, typer.Option("--chunk-size", help="samples per chunk (one batch, one task)")
@@ -171,8 +177,10 @@ def montecarlo(
         for n in run.notes:
             note(n)
     lo, hi = sm["success_wilson_95"]
+    what = "level-flight point" if sm.get("end_point") == "level_flight" else "impact"
     console.print(
-        f"{sm['samples']} samples ({model}, {engine}, seed {seed}): {sm['ok']} impacts; "
+        f"{sm['samples']} samples ({model}, {engine}, seed {seed}, end point "
+        f"{sm.get('end_point')}): {sm['ok']} ok; "
         f"P(success within {tolerance:g} m) = {_pct(sm['success_probability'])} "
         f"[95 % Wilson {_pct(lo)} - {_pct(hi)}]"
         + ("; stopped early by --until-ci" if sm["stopped_early"] else ""),
@@ -180,9 +188,9 @@ def montecarlo(
     )
     mean = sm["mean_impact_point"]
     console.print(
-        f"mean impact x = {_f(mean[0])} m, z = {_f(mean[1])} m; CEP50 {_f(sm['cep50'])} m, "
-        f"R95 {_f(sm['r95'])} m (about the mean); nominal impact x = "
-        f"{_f(sm['nominal'].get('impact_x'))} m, z = {_f(sm['nominal'].get('impact_z'))} m",
+        f"mean {what} x = {_f(mean[0])} m, z = {_f(mean[1])} m; CEP50 {_f(sm['cep50'])} m, "
+        f"R95 {_f(sm['r95'])} m (about the mean); nominal {what} x = "
+        f"{_f(sm['nominal'].get('end_x'))} m, z = {_f(sm['nominal'].get('end_z'))} m",
         markup=False,
     )
     failures = {k: v for k, v in sm["failures"].items() if v}

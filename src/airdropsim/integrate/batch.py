@@ -25,8 +25,15 @@ Method
   Brent's method on the dense output to about 1e-12 s; the state returned is the dense
   output at that time.
 
+* Stop event (optional, one per call): a terminal event function of :data:`EVENT_NONE`
+  .. :data:`EVENT_RELEASE` (:func:`event_value`: line stretch, level flight, release
+  criteria) with a crossing direction, checked at the step ends and located like ground
+  contact; the earlier of the two stops the sample.  These are the mission's events
+  (``integrate/phases.py`` evaluates the same compiled function inside ``solve_ivp``).
+
 Per-sample status (:data:`STATUS_NAMES`): 0 ground contact, 1 ``t_end`` reached, 2
-failure, 3 ``max_steps`` exceeded, 4 the release watch fired (below).  A failure is a
+failure, 3 ``max_steps`` exceeded, 4 the release watch fired (below), 5 the stop event
+fired.  A failure is a
 step-size underflow, a non-finite initial derivative, or an accepted state that is
 non-finite or exceeds ``blowup`` (2e6, as ``solve.integrate``).  A trial step with a
 non-finite error is rejected with the smallest factor, as scipy does, so a sample that
@@ -36,15 +43,18 @@ right-hand side (e.g. a singular mass matrix) counts as NaN.  Only that sample s
 Model dispatch
 --------------
 The right-hand side is chosen by an integer model id inside the compiled code
-(:data:`MODEL_IDS`).  Passing the ``rhs`` dispatcher as a first-class function argument,
+(:data:`MODEL_IDS`): the three descent models, the UAV's flight model after release
+(``models/flight.py``) and the line-stretch model (``models/pack.py``), so every phase of
+the mission runs here.  Passing the ``rhs`` dispatcher as a first-class function argument,
 or closing over it in a per-model factory, compiles just as well but numba cannot
 cache either (the cache key holds the dispatcher's identity, new in every process), so
 every new process would pay the full compilation again; the id switch caches with
 ``cache=True`` and costs nothing measurable at run time.
 
 Per-sample start and end times
-    Without an output grid, ``t0`` and ``t_end`` may be arrays, one value per sample
-    (the Monte Carlo engine continues every sample from its own release or cut time).
+    ``t0`` and ``t_end`` may be arrays, one value per sample (the Monte Carlo engine
+    continues every sample from its own release or cut time), without an output grid
+    or with an explicit absolute one (``t_grid``).
 
 Release watch (optional)
     With ``release_watch`` (one row of :data:`WATCH_SIZE` thresholds per sample, in the
@@ -74,11 +84,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from airdropsim.models import flight, multibody, pack, pointmass, rigid
 from airdropsim.models import layout as L
-from airdropsim.models import multibody, pointmass, rigid
 from airdropsim.models.params import pack_params
 from airdropsim.models.system import Model, get_model, no_turbulence, wind_params
 from airdropsim.physics.rotation import quat_to_dcm
+from airdropsim.physics.wind import wind_at
 from airdropsim.scenario.schema import Scenario
 
 __all__ = [
@@ -91,7 +102,10 @@ __all__ = [
     "STATUS_WATCH",
     "WATCH_SIZE",
     "BatchResult",
+    "event_value",
     "integrate_batch",
+    "level_event_params",
+    "release_event_params",
     "integrate_scenarios",
     "uav_positions",
 ]
@@ -100,7 +114,33 @@ __all__ = [
 MULTIBODY = 0
 RIGID = 1
 POINTMASS = 2
-MODEL_IDS = {"multibody": MULTIBODY, "rigid": RIGID, "pointmass": POINTMASS}
+FLIGHT = 3  # the UAV alone after release (models/flight.py)
+PACK = 4  # line stretch: free UAV and trailing pack (models/pack.py)
+MODEL_IDS = {
+    "multibody": MULTIBODY,
+    "rigid": RIGID,
+    "pointmass": POINTMASS,
+    "flight": FLIGHT,
+    "pack": PACK,
+}
+#: State size and parameter-vector width of each model of the batch.
+MODEL_SIZES = {
+    "multibody": (L.MULTIBODY_STATE_SIZE, L.N_PARAMS),
+    "rigid": (L.RIGID_STATE_SIZE, L.N_PARAMS),
+    "pointmass": (L.POINTMASS_STATE_SIZE, L.N_PARAMS),
+    "flight": (flight.FLIGHT_STATE_SIZE, flight.N_FLIGHT_PARAMS),
+    "pack": (pack.PACK_STATE_SIZE, L.N_PARAMS),
+}
+
+# --- stop events (one per call, besides ground contact; module docstring) -------------
+EVENT_NONE = 0
+EVENT_LINE_STRETCH = 1  # pack.line_margin crosses zero (pack model)
+EVENT_LEVEL = 2  # the level-flight margin crosses zero (flight model)
+EVENT_RELEASE = 3  # the release-criteria margin crosses zero (descent models)
+#: Per-sample event parameters (unused entries ignored): EVENT_LEVEL (level_gamma deg,
+#: level_rate deg/s, t_engage s); EVENT_RELEASE (pitch_max deg, hanging pitch deg,
+#: vx_max, vz_max, descent-rate min, max m/s), i.e. the watch row without the dwell.
+EVENT_SIZE = 6
 
 # --- per-sample status codes ------------------------------------------------------
 STATUS_GROUND = 0  # ground contact (terminal event)
@@ -108,12 +148,14 @@ STATUS_T_END = 1  # reached t_end in the air
 STATUS_FAILED = 2  # step-size underflow, non-finite state or blow-up
 STATUS_MAX_STEPS = 3  # max_steps accepted steps without finishing
 STATUS_WATCH = 4  # the release watch fired on an output row
+STATUS_EVENT = 5  # the stop event fired
 STATUS_NAMES = {
     STATUS_GROUND: "ground",
     STATUS_T_END: "t_end",
     STATUS_FAILED: "failed",
     STATUS_MAX_STEPS: "max_steps",
     STATUS_WATCH: "watch",
+    STATUS_EVENT: "event",
 }
 
 # --- release watch thresholds (one row per sample; see the module docstring) ---------
@@ -196,6 +238,10 @@ def _rhs(model_id, t, y, p, wp, tt0, tdt, table, dydt):
             multibody.rhs(t, y, p, wp, tt0, tdt, table, dydt)
         elif model_id == RIGID:
             rigid.rhs(t, y, p, wp, tt0, tdt, table, dydt)
+        elif model_id == FLIGHT:
+            flight.rhs(t, y, p, wp, tt0, tdt, table, dydt)
+        elif model_id == PACK:
+            pack.rhs(t, y, p, wp, tt0, tdt, table, dydt)
         else:
             pointmass.rhs(t, y, p, wp, tt0, tdt, table, dydt)
     except Exception:  # e.g. a singular mass matrix: report it as a failed sample
@@ -209,13 +255,15 @@ def _uav_height(model_id, y, p, dcm):
         return y[L.S_R_UAV + 1]
     if model_id == POINTMASS:
         return y[L.M_R + 1]
+    if model_id == FLIGHT:
+        return y[flight.F_HEIGHT]
     quat_to_dcm(y[L.R_Q : L.R_Q + 4], dcm)
     return y[L.R_R_CM + 1] + p[L.P_RB_X_UAV] * dcm[1, 0]
 
 
 @numba.njit(cache=True, nogil=True)
-def _watch_holds(model_id, y, p, watch, dcm):
-    """Whether the (tightened) release criteria hold at state ``y`` (module docstring)."""
+def _release_signals(model_id, y, p, dcm):
+    """``(vx, vy, vz, pitch)``: UAV ground velocity (m/s) and Z-Y-X pitch (rad)."""
     if model_id == POINTMASS:
         vx = y[L.M_V]
         vy = y[L.M_V + 1]
@@ -237,6 +285,13 @@ def _watch_holds(model_id, y, p, watch, dcm):
         vy = dcm[1, 0] * bx + dcm[1, 1] * by + dcm[1, 2] * bz
         vz = dcm[2, 0] * bx + dcm[2, 1] * by + dcm[2, 2] * bz
         pitch = math.atan2(dcm[1, 0], dcm[0, 0])
+    return vx, vy, vz, pitch
+
+
+@numba.njit(cache=True, nogil=True)
+def _watch_holds(model_id, y, p, watch, dcm):
+    """Whether the (tightened) release criteria hold at state ``y`` (module docstring)."""
+    vx, vy, vz, pitch = _release_signals(model_id, y, p, dcm)
     deviation = math.degrees(pitch) - watch[W_HANGING]
     m = WATCH_MARGIN
     return (
@@ -246,6 +301,62 @@ def _watch_holds(model_id, y, p, watch, dcm):
         and -vy >= watch[W_DR_MIN] + m
         and -vy <= watch[W_DR_MAX] - m
     )
+
+
+@numba.njit(cache=True, nogil=True)
+def _release_margin(model_id, y, p, ev, dcm):
+    """Smallest margin of the release criteria (deg, m/s; >= 0 when all hold)."""
+    vx, vy, vz, pitch = _release_signals(model_id, y, p, dcm)
+    return min(
+        ev[0] - abs(math.degrees(pitch) - ev[1]),
+        ev[2] - vx,
+        ev[3] - abs(vz),
+        -vy - ev[4],
+        ev[5] + vy,
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def event_value(event_id, model_id, t, y, p, wp, tt0, tdt, table, ev, dcm):
+    """Value of stop event ``event_id`` at ``(t, y)``; ``dcm`` is (3, 3) scratch.
+
+    ``EVENT_RELEASE``: the smallest margin of the release criteria of descent model
+    ``model_id`` (as ``analysis/release.py``: deg and m/s, >= 0 when all hold), with
+    ``ev`` = (pitch_max, hanging pitch, vx_max, vz_max, descent_rate_min,
+    descent_rate_max).  ``EVENT_LINE_STRETCH``: ``pack.line_margin`` (m).
+    ``EVENT_LEVEL``: the level-flight margin ``min(level_gamma - |gamma|,
+    level_rate - |q|, t - t_engage)`` of the flight model (deg, deg/s, s; >= 0 when
+    level), with ``ev = (level_gamma, level_rate,
+    t_engage)`` and ``gamma`` the air-relative flight-path angle at the UAV's height.
+    """
+    if event_id == EVENT_LINE_STRETCH:
+        return pack.line_margin(y, p, dcm)
+    if event_id == EVENT_RELEASE:
+        return _release_margin(model_id, y, p, ev, dcm)
+    fq = flight.F_Q
+    fv = flight.F_V
+    quat_to_dcm(y[fq : fq + 4], dcm)
+    wind = wind_at(t, y[flight.F_HEIGHT], wp, tt0, tdt, table)
+    vx = dcm[0, 0] * y[fv] + dcm[0, 1] * y[fv + 1] + dcm[0, 2] * y[fv + 2] - wind[0]
+    vy = dcm[1, 0] * y[fv] + dcm[1, 1] * y[fv + 1] + dcm[1, 2] * y[fv + 2] - wind[1]
+    vz = dcm[2, 0] * y[fv] + dcm[2, 1] * y[fv + 1] + dcm[2, 2] * y[fv + 2] - wind[2]
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+    sin_gamma = max(-1.0, min(1.0, vy / speed))
+    gamma = math.degrees(math.asin(sin_gamma))
+    q = math.degrees(y[flight.F_W + 2])
+    return min(ev[0] - abs(gamma), ev[1] - abs(q), t - ev[2])
+
+
+@numba.njit(cache=True, nogil=True)
+def _crossed(g_old, g_new, direction):
+    """A zero crossing between the step ends in ``direction`` (as ``solve_ivp``)."""
+    up = g_old <= 0.0 and g_new >= 0.0
+    down = g_old >= 0.0 and g_new <= 0.0
+    if direction > 0:
+        return up
+    if direction < 0:
+        return down
+    return up or down
 
 
 @numba.njit(cache=True, nogil=True)
@@ -319,16 +430,20 @@ def _dense_eval(y, r, theta, out):
 
 
 @numba.njit(cache=True, nogil=True)
-def _height_at(model_id, t, t_old, h, y, r, p, ybuf, dcm):
+def _value_at(event_id, model_id, t, t_old, h, y, r, p, wp, tt0, tdt, table, ev, ybuf, dcm):
+    """UAV height (``event_id`` 0) or stop-event value on the step's dense output."""
     _dense_eval(y, r, (t - t_old) / h, ybuf)
-    return _uav_height(model_id, ybuf, p, dcm)
+    if event_id == EVENT_NONE:
+        return _uav_height(model_id, ybuf, p, dcm)
+    return event_value(event_id, model_id, t, ybuf, p, wp, tt0, tdt, table, ev, dcm)
 
 
 @numba.njit(cache=True, nogil=True)
-def _locate_ground(model_id, t_old, t_new, g_old, g_new, h, y, r, p, ybuf, dcm):
-    """Time of the zero of the UAV height inside the step, by Brent's method (1973).
-
-    The bracket is ``[t_old, t_new]`` with ``g_old >= 0 >= g_new``.
+def _locate(
+    event_id, model_id, t_old, t_new, g_old, g_new, h, y, r, p, wp, tt0, tdt, table, ev, ybuf, dcm
+):
+    """Time of the zero of the UAV height (``event_id`` 0) or of the stop event inside the
+    step, by Brent's method (1973).  The bracket is ``[t_old, t_new]``, signs opposite.
     """
     a = t_old
     b = t_new
@@ -390,7 +505,7 @@ def _locate_ground(model_id, t_old, t_new, g_old, g_new, h, y, r, p, ybuf, dcm):
             b += d
         else:
             b += tol if m > 0.0 else -tol
-        fb = _height_at(model_id, b, t_old, h, y, r, p, ybuf, dcm)
+        fb = _value_at(event_id, model_id, b, t_old, h, y, r, p, wp, tt0, tdt, table, ev, ybuf, dcm)
     return b
 
 
@@ -422,15 +537,22 @@ def _integrate_one(
     y_grid,
     y_final,
     watch,
+    event_id,
+    event_dir,
+    ev,
+    row_start,
+    row_stop,
 ):
     """Integrate one sample; fill ``y_final`` and the rows of ``y_grid`` it reaches.
 
-    ``watch`` holds the release-watch thresholds (``WATCH_SIZE``), or is empty.
-    Returns ``(t_final, status, nfev, n_steps, n_rejected, n_grid)`` where ``n_grid``
-    is the number of leading output rows filled.
+    ``watch`` holds the release-watch thresholds (``WATCH_SIZE``), or is empty;
+    ``event_id``/``event_dir``/``ev`` the stop event, its direction and parameters.
+    The sample's output rows are ``row_start .. row_stop - 1`` of the grid.  Returns
+    ``(t_final, status, nfev, n_steps, n_rejected, n_grid)`` where ``n_grid`` is the
+    index past the last output row filled.
     """
     n = y0.shape[0]
-    n_out = t_grid.shape[0]
+    n_out = row_stop
     k = np.empty((7, n))
     y = y0.copy()
     y_new = np.empty(n)
@@ -450,7 +572,7 @@ def _integrate_one(
     nfev = 0
     n_steps = 0
     n_rejected = 0
-    i_grid = 0
+    i_grid = row_start
     y_final[:] = y
     watch_on = watch.shape[0] >= WATCH_SIZE
     run_open = False  # the watch's current run of rows meeting all criteria
@@ -458,9 +580,9 @@ def _integrate_one(
     dwell_needed = 0.0
     if watch_on and watch[W_DWELL] > 0.0:
         dwell_needed = watch[W_DWELL] + 1e-9 * max(1.0, watch[W_DWELL])
-    if n_out > 0 and t_grid[0] == t0:
-        y_grid[0, :] = y
-        i_grid = 1
+    if i_grid < n_out and t_grid[i_grid] == t0:
+        y_grid[i_grid, :] = y
+        i_grid += 1
         if watch_on and _watch_holds(model_id, y, p, watch, dcm):
             run_open = True
             run_start = t0
@@ -478,6 +600,9 @@ def _integrate_one(
     if not (h_abs > 0.0):  # NaN initial step: the second evaluation was non-finite
         return t, STATUS_FAILED, nfev, n_steps, n_rejected, i_grid
     g_old = _uav_height(model_id, y, p, dcm)
+    e_old = 0.0
+    if event_id != EVENT_NONE:
+        e_old = event_value(event_id, model_id, t, y, p, wp, tt0, tdt, table, ev, dcm)
 
     while True:
         if t >= t_end:
@@ -562,14 +687,33 @@ def _integrate_one(
         # --- ground contact: falling through zero between the step ends -------------
         g_new = _uav_height(model_id, y_new, p, dcm)
         ground = g_old >= 0.0 and g_new <= 0.0
+        fired = False
+        e_new = 0.0
+        if event_id != EVENT_NONE:
+            e_new = event_value(event_id, model_id, t_new, y_new, p, wp, tt0, tdt, table, ev, dcm)
+            fired = _crossed(e_old, e_new, event_dir)
         last = t_new >= t_end  # (any grid point left then is past t_end by rounding)
-        if ground or (i_grid < n_out and (t_grid[i_grid] <= t_new or last)):
+        if ground or fired or (i_grid < n_out and (t_grid[i_grid] <= t_new or last)):
             _dense_coefficients(y, y_new, k, h, r)
         t_stop = t_new
         if ground:
-            t_stop = _locate_ground(model_id, t, t_new, g_old, g_new, h, y, r, p, ytmp, dcm)
+            t_stop = _locate(
+                EVENT_NONE, model_id, t, t_new, g_old, g_new, h, y, r, p, wp, tt0, tdt,
+                table, ev, ytmp, dcm,
+            )  # fmt: skip
+        if fired:
+            t_event = _locate(
+                event_id, model_id, t, t_new, e_old, e_new, h, y, r, p, wp, tt0, tdt,
+                table, ev, ytmp, dcm,
+            )  # fmt: skip
+            if ground and t_stop <= t_event:
+                fired = False  # the ground comes first
+            else:
+                ground = False
+                t_stop = t_event
+        stopped = ground or fired
         # --- output rows inside (t, t_stop] -----------------------------------------
-        while i_grid < n_out and (t_grid[i_grid] <= t_stop or (last and not ground)):
+        while i_grid < n_out and (t_grid[i_grid] <= t_stop or (last and not stopped)):
             theta = (t_grid[i_grid] - t) / h
             if theta > 1.0:  # a last grid point past t_end by rounding
                 theta = 1.0
@@ -586,12 +730,14 @@ def _integrate_one(
                         return t_row, STATUS_WATCH, nfev, n_steps, n_rejected, i_grid
                 else:
                     run_open = False
-        if ground:
+        if stopped:
             _dense_eval(y, r, (t_stop - t) / h, y_final)
-            return t_stop, STATUS_GROUND, nfev, n_steps, n_rejected, i_grid
+            code = STATUS_GROUND if ground else STATUS_EVENT
+            return t_stop, code, nfev, n_steps, n_rejected, i_grid
 
         t = t_new
         g_old = g_new
+        e_old = e_new
         y[:] = y_new
         k1[:] = k7  # first same as last
 
@@ -623,6 +769,11 @@ def _run_sample(
     n_rejected,
     n_grid,
     watches,
+    event_id,
+    event_dir,
+    evs,
+    row_starts,
+    row_stops,
 ):
     """Sample ``j`` of a batch, on private copies of its inputs."""
     res = _integrate_one(
@@ -644,6 +795,11 @@ def _run_sample(
         y_grid[j],
         y_final[j],
         watches[j],
+        event_id,
+        event_dir,
+        evs[j],
+        row_starts[j],
+        row_stops[j],
     )
     t_final[j] = res[0]
     status[j] = res[1]
@@ -679,6 +835,11 @@ def _integrate_parallel(
     n_rejected,
     n_grid,
     watches,
+    event_id,
+    event_dir,
+    evs,
+    row_starts,
+    row_stops,
 ):
     for j in numba.prange(y0s.shape[0]):
         _run_sample(
@@ -707,6 +868,11 @@ def _integrate_parallel(
             n_rejected,
             n_grid,
             watches,
+            event_id,
+            event_dir,
+            evs,
+            row_starts,
+            row_stops,
         )
 
 
@@ -736,6 +902,11 @@ def _integrate_serial(
     n_rejected,
     n_grid,
     watches,
+    event_id,
+    event_dir,
+    evs,
+    row_starts,
+    row_stops,
 ):
     for j in range(y0s.shape[0]):
         _run_sample(
@@ -764,6 +935,11 @@ def _integrate_serial(
             n_rejected,
             n_grid,
             watches,
+            event_id,
+            event_dir,
+            evs,
+            row_starts,
+            row_stops,
         )
 
 
@@ -775,8 +951,9 @@ class BatchResult:
     """Per-sample results of :func:`integrate_batch` (``n`` samples, ``m`` states).
 
     ``y_out[j, i]`` is sample ``j`` at ``t_out[i]``; rows after its ground contact (or
-    failure) are NaN, ``n_out[j]`` is the number of rows it filled.  Without an output
-    grid ``t_out`` is empty and ``y_out`` has shape (n, 0, m).
+    failure) are NaN, ``n_out[j]`` is the index past the last row it filled (the number
+    of rows it filled when the samples share a start time; :meth:`rows` gives them).
+    Without an output grid ``t_out`` is empty and ``y_out`` has shape (n, 0, m).
     """
 
     model: str
@@ -788,8 +965,15 @@ class BatchResult:
     n_rejected: np.ndarray  # (n,) rejected steps
     t_out: np.ndarray  # (k,) output grid
     y_out: np.ndarray  # (n, k, m) states on the grid
-    n_out: np.ndarray  # (n,) filled grid rows
+    n_out: np.ndarray  # (n,) index past the last grid row filled
     wall_time: float  # s, the compiled call only
+    row_start: np.ndarray | None = None  # (n,) first grid row of each sample
+
+    def rows(self, j: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(t, y)`` of the output rows sample ``j`` filled."""
+        i0 = 0 if self.row_start is None else int(self.row_start[j])
+        i1 = int(self.n_out[j])
+        return self.t_out[i0:i1], self.y_out[j, i0:i1]
 
     @property
     def n_samples(self) -> int:
@@ -802,6 +986,28 @@ class BatchResult:
 
     def status_name(self, j: int) -> str:
         return STATUS_NAMES[int(self.status[j])]
+
+
+def release_event_params(scenario: Scenario) -> np.ndarray:
+    """``EVENT_RELEASE`` parameters of the scenario's ``[release]`` criteria."""
+    r = scenario.release
+    ev = np.zeros(EVENT_SIZE)
+    ev[:6] = (
+        r.pitch_max,
+        r.hanging_pitch,
+        r.along_track_speed_max,
+        r.cross_track_speed_max,
+        r.descent_rate_min,
+        r.descent_rate_max,
+    )
+    return ev
+
+
+def level_event_params(level_gamma: float, level_rate: float, t_engage: float) -> np.ndarray:
+    """``EVENT_LEVEL`` parameters (deg, deg/s, s)."""
+    ev = np.zeros(EVENT_SIZE)
+    ev[:3] = (level_gamma, level_rate, t_engage)
+    return ev
 
 
 def _per_sample(a: np.ndarray, n: int, width: int, what: str) -> np.ndarray:
@@ -831,15 +1037,21 @@ def integrate_batch(
     threads: int | None = None,
     release_watch: np.ndarray | None = None,
     fill_nan: bool = True,
+    t_grid: np.ndarray | None = None,
+    event: int = EVENT_NONE,
+    event_direction: int = 1,
+    event_params: np.ndarray | None = None,
 ) -> BatchResult:
     """Integrate ``n`` independent samples of one model from ``t0`` to ground or ``t_end``.
 
     Parameters
     ----------
     model_name
-        ``"multibody"``, ``"rigid"`` or ``"pointmass"``.
+        ``"multibody"``, ``"rigid"``, ``"pointmass"``, ``"flight"`` (the UAV after
+        release, ``models/flight.py``) or ``"pack"`` (line stretch, ``models/pack.py``).
     y0s, params, wind_p
-        Initial states (n, state), parameter vectors (n, ``layout.N_PARAMS``) and wind
+        Initial states (n, state), parameter vectors (n, width of
+        :data:`MODEL_SIZES`: ``layout.N_PARAMS``, or ``flight.N_FLIGHT_PARAMS``) and wind
         vectors (n, ``wind.N_WIND_PARAMS``); a 1-D ``params``/``wind_p`` is shared.
     t0, t_end
         Start and (absolute) end time, s: scalars, or (without ``output_dt``) arrays of
@@ -864,18 +1076,31 @@ def integrate_batch(
     fill_nan
         Fill the output rows a sample does not reach with NaN (default).  ``False``
         leaves them undefined and saves writing the whole grid, for callers that read
-        only the first ``n_out[j]`` rows of each sample.
+        only the rows each sample filled.
+    t_grid
+        An explicit, increasing output grid of absolute times (instead of
+        ``output_dt``), allowed with per-sample ``t0``/``t_end``: sample ``j`` fills the
+        grid points in ``[t0[j], t_end[j]]`` (its first row index is
+        :attr:`BatchResult.row_start`, ``n_out[j]`` the index past its last row).
+    event, event_direction, event_params
+        A terminal stop event besides ground contact (``EVENT_*``; :func:`event_value`),
+        the direction of its zero crossing (+1 up, -1 down, 0 both, as ``solve_ivp``)
+        and its parameters, (n, ``EVENT_SIZE``) or shared (``EVENT_SIZE``,).  It is
+        checked at the step ends and located by Brent's method on the dense output,
+        as ground contact; a sample it stops has status ``STATUS_EVENT``.
 
     The first call in a fresh environment compiles the integrator (tens of seconds; then
     cached on disk by numba).  Samples never interact: sample ``j`` gives the same bits
     whatever the rest of the batch.
     """
-    m = get_model(model_name)  # an unknown name raises system.ModelError (a ValueError)
+    if model_name not in MODEL_SIZES:
+        get_model(model_name)  # raises system.ModelError (a ValueError) naming the choices
+    state_size, n_params = MODEL_SIZES[model_name]
     y0s = np.ascontiguousarray(y0s, dtype=np.float64)
-    if y0s.ndim != 2 or y0s.shape[1] != m.state_size:
-        raise ValueError(f"y0s: expected shape (n, {m.state_size}), got {y0s.shape}")
+    if y0s.ndim != 2 or y0s.shape[1] != state_size:
+        raise ValueError(f"y0s: expected shape (n, {state_size}), got {y0s.shape}")
     n = y0s.shape[0]
-    params = _per_sample(params, n, L.N_PARAMS, "params")
+    params = _per_sample(params, n, n_params, "params")
     wind_p = _per_sample(wind_p, n, np.shape(wind_p)[-1], "wind_p")
     tt0, tdt, table = no_turbulence() if turbulence is None else turbulence
     table = np.ascontiguousarray(table, dtype=np.float64)
@@ -884,6 +1109,8 @@ def integrate_batch(
     t_ends = np.ascontiguousarray(np.broadcast_to(np.asarray(t_end, dtype=np.float64), (n,)))
     if not np.all(t_ends > t0s):
         raise ValueError("t_end must be greater than t0")
+    if output_dt is not None and t_grid is not None:
+        raise ValueError("give output_dt or t_grid, not both")
     if output_dt is not None:
         if per_sample_times:
             raise ValueError("an output grid needs one scalar t0 and t_end for the batch")
@@ -891,18 +1118,39 @@ def integrate_batch(
             raise ValueError("output_dt must be positive")
         n_out = int(math.floor((t_end - t0) / output_dt + 1e-9)) + 1
         t_grid = t0 + output_dt * np.arange(n_out)
+        row_starts = np.zeros(n, dtype=np.int64)
+        row_stops = np.full(n, n_out, dtype=np.int64)
+    elif t_grid is not None:
+        t_grid = np.ascontiguousarray(t_grid, dtype=np.float64)
+        if t_grid.ndim != 1 or not np.all(np.diff(t_grid) > 0):
+            raise ValueError("t_grid must be a 1-D increasing array of times")
+        row_starts = np.searchsorted(t_grid, t0s, side="left").astype(np.int64)
+        row_stops = np.searchsorted(t_grid, t_ends, side="right").astype(np.int64)
     else:
         t_grid = np.empty(0)
+        row_starts = np.zeros(n, dtype=np.int64)
+        row_stops = np.zeros(n, dtype=np.int64)
     if release_watch is None:
         watches = np.empty((n, 0))
     else:
-        if output_dt is None:
-            raise ValueError("the release watch tests output rows: it needs output_dt")
+        if t_grid.shape[0] == 0:
+            raise ValueError("the release watch tests output rows: it needs output_dt or t_grid")
         watches = _per_sample(release_watch, n, WATCH_SIZE, "release_watch")
-    shape = (n, t_grid.shape[0], m.state_size)
+    if event not in (EVENT_NONE, EVENT_LINE_STRETCH, EVENT_LEVEL, EVENT_RELEASE):
+        raise ValueError(f"unknown stop event {event!r}")
+    wanted = {EVENT_LINE_STRETCH: ("pack",), EVENT_LEVEL: ("flight",)}.get(event)
+    if event == EVENT_RELEASE:
+        wanted = ("multibody", "rigid", "pointmass")
+    if wanted is not None and model_name not in wanted:
+        raise ValueError(f"stop event {event} is not defined for the {model_name} model")
+    if event_params is None:
+        evs = np.zeros((n, EVENT_SIZE))
+    else:
+        evs = _per_sample(event_params, n, EVENT_SIZE, "event_params")
+    shape = (n, t_grid.shape[0], state_size)
     y_grid = np.full(shape, np.nan) if fill_nan else np.empty(shape)
     t_final = np.empty(n)
-    y_final = np.empty((n, m.state_size))
+    y_final = np.empty((n, state_size))
     status = np.empty(n, dtype=np.int64)
     nfev = np.empty(n, dtype=np.int64)
     n_steps = np.empty(n, dtype=np.int64)
@@ -944,6 +1192,11 @@ def integrate_batch(
                 n_rejected,
                 n_grid,
                 watches,
+                int(event),
+                int(event_direction),
+                evs,
+                row_starts,
+                row_stops,
             )
         wall = time.perf_counter() - start
     finally:
@@ -960,6 +1213,7 @@ def integrate_batch(
         y_grid,
         n_grid,
         wall,
+        row_starts,
     )
 
 

@@ -61,7 +61,6 @@ its start and its end, so a phase boundary appears twice (old and mapped state).
 
 from __future__ import annotations
 
-import importlib
 import math
 import time
 from collections.abc import Callable
@@ -71,10 +70,20 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from airdropsim.integrate.batch import (
+    EVENT_LEVEL,
+    EVENT_RELEASE,
+    FLIGHT,
+    MODEL_IDS,
+    event_value,
+    level_event_params,
+    release_event_params,
+)
 from airdropsim.integrate.post_release import uav_only_params
 from airdropsim.integrate.solve import SimulationError, _riser_forces
+from airdropsim.models import flight as flight_model
 from airdropsim.models import layout as L
-from airdropsim.models import multibody, pointmass, rigid
+from airdropsim.models import multibody, pack, pointmass, rigid
 from airdropsim.models.params import pack_params
 from airdropsim.models.system import (
     _modal_equilibrium,
@@ -85,7 +94,7 @@ from airdropsim.models.system import (
     wind_params,
 )
 from airdropsim.physics.atmosphere import isa_density
-from airdropsim.physics.inflation import fill_time, pack_acceleration
+from airdropsim.physics.inflation import fill_time
 from airdropsim.physics.rotation import (
     dcm_to_pitch_yaw_roll,
     quat_from_pitch_yaw_roll,
@@ -98,6 +107,8 @@ from airdropsim.scenario.schema import Scenario
 
 __all__ = [
     "GROUND_IMPACT",
+    "FlightPhase",
+    "Handoff",
     "MISSION_COLUMNS",
     "PHASES",
     "PHASE_CODES",
@@ -105,10 +116,14 @@ __all__ = [
     "PhaseRecord",
     "UavState",
     "descent_from_inflated_state",
+    "ejection_state",
     "free_uav_params",
     "initial_state_from_inflated",
+    "line_stretch_handoff",
+    "line_stretch_state",
     "multibody_state",
     "run_mission",
+    "uav_at_cut",
 ]
 
 #: The mission phases, in order.
@@ -504,9 +519,9 @@ class MissionResult:
     """A simulated mission: the trajectory with its ``phase`` column, and the phases.
 
     ``outcome``: ``"level_flight"`` (reached and held), ``"landed"`` (payload end point
-    reached), ``"ground_impact"`` (failure), ``"flight_model_unavailable"`` (stopped
-    after the release phase) or ``"t_end"``.  ``events`` holds the raw numbers of
-    line stretch, snatch, inflation and release that the analysis needs.
+    reached), ``"ground_impact"`` (failure), ``"no_level_flight"`` or ``"t_end"``.
+    ``events`` holds the raw numbers of line stretch, snatch, inflation and release
+    that the analysis needs.
     """
 
     model: str
@@ -575,6 +590,8 @@ class _Machine:
         budget = self.budget
         if kind == "multibody":
             main, n = multibody.rhs, L.MULTIBODY_STATE_SIZE
+        elif kind == "free" and extra == "pack":  # line stretch: models/pack.py
+            main, n = pack.rhs, pack.PACK_STATE_SIZE
         elif kind in ("rigid", "free"):
             main, n = rigid.rhs, L.RIGID_STATE_SIZE
         elif kind == "pointmass":
@@ -585,11 +602,6 @@ class _Machine:
         else:  # pragma: no cover
             raise ValueError(kind)
         p_debris = self.p_debris
-        m_pack = self.p[L.P_M_CHUTE]
-        cds_pack = self.s.inflation.pack_drag_area
-        g = self.p[L.P_GRAVITY]
-        vacuum = self.p[L.P_VACUUM] > 0.5
-        ground = self.p[L.P_GROUND_ELEVATION]
 
         def f(t, y):
             budget.calls += 1
@@ -600,15 +612,7 @@ class _Machine:
                 )
             d = np.empty_like(y)
             main(t, y[:n], p, wp, tt0, tdt, table, d[:n])
-            if extra == "pack":
-                yp = y[n:]
-                rho = 0.0 if vacuum else isa_density(max(yp[1], 0.0) + ground)
-                v_rel = yp[3:6] - wind_at(t, yp[1], wp, tt0, tdt, table)
-                acc = np.empty(3)
-                pack_acceleration(v_rel, rho, cds_pack, m_pack, g, acc)
-                d[n : n + 3] = yp[3:6]
-                d[n + 3 : n + 6] = acc
-            elif extra == "canopy":
+            if extra == "canopy":
                 if y[n + 1] > 0.0:
                     pointmass.rhs(t, y[n:], p_debris, wp, tt0, tdt, table, d[n:])
                 else:  # landed
@@ -722,45 +726,33 @@ class _Machine:
 
     # -- release criteria -----------------------------------------------------------
     def criteria_margin(self, kind: str, p: np.ndarray) -> Callable:
-        """min of the release-criteria margins (>= 0 when all hold); deg and m/s."""
-        r = self.s.release
-        c = np.empty((3, 3))
-        x_u = p[L.P_RB_X_UAV]
+        """min of the release-criteria margins (>= 0 when all hold); deg and m/s.
+
+        The compiled ``batch.event_value`` (one definition for both engines).
+        """
+        ev = release_event_params(self.s)
+        model_id = MODEL_IDS[kind]
+        tt0, tdt, table = self.turb
+        wp = self.wp
+        dcm = np.empty((3, 3))
 
         def g(t, y):
-            if kind == "multibody":
-                quat_to_dcm(y[L.S_Q_UAV : L.S_Q_UAV + 4], c)
-                v = c @ y[L.S_V_UAV : L.S_V_UAV + 3]
-                pitch = math.degrees(math.atan2(c[1, 0], c[0, 0]))
-            elif kind == "rigid":
-                quat_to_dcm(y[L.R_Q : L.R_Q + 4], c)
-                w = y[L.R_W : L.R_W + 3]
-                vb = y[L.R_V : L.R_V + 3]
-                v = c @ np.array([vb[0], vb[1] + w[2] * x_u, vb[2] - w[1] * x_u])
-                pitch = math.degrees(math.atan2(c[1, 0], c[0, 0]))
-            else:
-                v = y[L.M_V : L.M_V + 3]
-                pitch = math.degrees(math.atan2(v[1], v[0]))
-            return min(
-                r.pitch_max - abs(pitch - r.hanging_pitch),
-                r.along_track_speed_max - v[0],
-                r.cross_track_speed_max - abs(v[2]),
-                -v[1] - r.descent_rate_min,
-                r.descent_rate_max + v[1],
-            )
+            yy = np.ascontiguousarray(y)
+            return event_value(EVENT_RELEASE, model_id, t, yy, p, wp, tt0, tdt, table, ev, dcm)
 
         return g
 
 
-class _Flight:
-    """The post-release flight model (``models/flight.py``) seen by the machine.
+class FlightPhase:
+    """The post-release flight model (``models/flight.py``) from the riser cut on.
 
-    Built at the riser cut: the flight parameters carry the cut time as the release
-    time (the torsion-spring clock of the wings, the motor start and the control
-    engagement run from it), and the flight state is the UAV's own state.
+    Built at the cut: the flight parameters carry the cut time as the release time (the
+    torsion-spring clock of the wings, the motor start and the control engagement run
+    from it), and the flight state is the UAV's own state.  Used by the mission phases
+    and by the Monte Carlo engine's mission end point alike.
     """
 
-    def __init__(self, module, scenario: Scenario, u: UavState, t_cut: float):
+    def __init__(self, scenario: Scenario, u: UavState, t_cut: float):
         c = u.dcm
         release_state = {
             "position": u.r.copy(),
@@ -769,22 +761,22 @@ class _Flight:
             "body_rates": u.w.copy(),
             "t_release": float(t_cut),
         }
-        self.module = module
-        self.p = module.pack_flight_params(scenario, release_state)
-        self.y0 = module.initial_flight_state(release_state)
-        self.rhs = module.rhs
-        self.size = module.FLIGHT_STATE_SIZE
+        self.module = flight_model
+        self.p = flight_model.pack_flight_params(scenario, release_state)
+        self.y0 = flight_model.initial_flight_state(release_state)
+        self.rhs = flight_model.rhs
+        self.size = flight_model.FLIGHT_STATE_SIZE
         self.t_cut = float(t_cut)
-        self.t_latch = self.t_cut + float(self.p[module.FP_T_DEPLOY])
-        self.t_engage = self.t_cut + float(self.p[module.FP_ENGAGE])
-        self.alpha_stall = math.degrees(float(self.p[module.FP_ALPHA_CLMAX]))
+        self.t_latch = self.t_cut + float(self.p[flight_model.FP_T_DEPLOY])
+        self.t_engage = self.t_cut + float(self.p[flight_model.FP_ENGAGE])
+        self.alpha_stall = math.degrees(float(self.p[flight_model.FP_ALPHA_CLMAX]))
         self.pullup = scenario.flight.pullup
 
     def height(self, y: np.ndarray) -> float:
-        return float(y[self.module.F_HEIGHT])
+        return float(y[flight_model.F_HEIGHT])
 
     def uav_state(self, y: np.ndarray) -> UavState:
-        f = self.module
+        f = flight_model
         e = y[f.F_Q : f.F_Q + 4] / np.linalg.norm(y[f.F_Q : f.F_Q + 4])
         return UavState(
             y[f.F_R : f.F_R + 3].copy(),
@@ -793,33 +785,26 @@ class _Flight:
             y[f.F_W : f.F_W + 3].copy(),
         )
 
-    def level_margin(self, wp, turb) -> Callable:
-        """min(level_gamma - |gamma|, level_rate - |q|, t - t_engage): >= 0 when level."""
-        f = self.module
+    def level_params(self) -> np.ndarray:
+        """Parameters of the level-flight event (``batch.EVENT_LEVEL``)."""
         pu = self.pullup
+        return level_event_params(pu.level_gamma, pu.level_rate, self.t_engage)
+
+    def level_margin(self, wp, turb) -> Callable:
+        """min(level_gamma - |gamma|, level_rate - |q|, t - t_engage): >= 0 when level.
+
+        The compiled ``batch.event_value`` (one definition for both engines).
+        """
         size = self.size
+        ev = self.level_params()
+        tt0, tdt, table = turb
+        dcm = np.empty((3, 3))
 
         def g(t, y):
-            yy = y[:size]
-            c = _dcm(yy[f.F_Q : f.F_Q + 4])
-            v_air = c @ yy[f.F_V : f.F_V + 3] - wind_at(t, yy[f.F_HEIGHT], wp, *turb)
-            speed = float(np.linalg.norm(v_air))
-            gamma = math.degrees(math.asin(max(-1.0, min(1.0, v_air[1] / speed))))
-            q = math.degrees(yy[f.F_W + 2])
-            return min(pu.level_gamma - abs(gamma), pu.level_rate - abs(q), t - self.t_engage)
+            yy = np.ascontiguousarray(y[:size])
+            return event_value(EVENT_LEVEL, FLIGHT, t, yy, self.p, wp, tt0, tdt, table, ev, dcm)
 
         return g
-
-
-def _flight_model(scenario: Scenario, u: UavState, t_cut: float) -> _Flight | None:
-    """The flight model at the cut, or None when ``models/flight.py`` is absent."""
-    try:
-        module = importlib.import_module("airdropsim.models.flight")
-    except ImportError:
-        return None
-    if not hasattr(scenario, "flight"):
-        return None
-    return _Flight(module, scenario, u, t_cut)
 
 
 def run_mission(
@@ -868,10 +853,112 @@ def run_mission(
     return MissionResult(model, traj, records, outcome, m.events, m.nfev, wall)
 
 
+def ejection_state(scenario: Scenario, p_stowed: np.ndarray) -> np.ndarray:
+    """Rigid state (``p_stowed``: :func:`free_uav_params` with the pack) at ejection."""
+    u0 = UavState(
+        np.array([0.0, scenario.deployment.altitude, 0.0]),
+        deployment_attitude(scenario),
+        deployment_velocity(scenario),
+        np.zeros(3),
+    )
+    return _uav_to_free(u0, p_stowed)
+
+
+def line_stretch_state(
+    scenario: Scenario, y_ejection: np.ndarray, p_stowed: np.ndarray, p_free: np.ndarray
+) -> np.ndarray:
+    """State of the line-stretch model (``models/pack.py``) when the pack leaves the tail.
+
+    The pack starts at the riser joint with the joint's velocity plus
+    ``inflation.pack_ejection_speed`` rearward along the UAV axis.
+    """
+    u = _free_to_uav(y_ejection, p_stowed)
+    l_joint = p_free[L.P_L_JOINT]
+    c = u.dcm
+    r_j = u.r - l_joint * c[:, 0]
+    v_j = u.v + np.cross(c @ u.w, -l_joint * c[:, 0])
+    pk = np.concatenate([r_j, v_j - scenario.inflation.pack_ejection_speed * c[:, 0]])
+    return np.concatenate([_uav_to_free(u, p_free), pk])
+
+
+@dataclass
+class Handoff:
+    """The descent's start at line stretch (:func:`line_stretch_handoff`)."""
+
+    y: np.ndarray  # descent-model state after the snatch
+    p: np.ndarray  # descent parameters with the inflation schedule
+    fill_time: float  # s (0: inflated at line stretch)
+    line_stretch: dict[str, Any]
+    inflation: dict[str, Any]
+
+
+def line_stretch_handoff(
+    scenario: Scenario,
+    model: str,
+    p: np.ndarray,
+    p_free: np.ndarray,
+    y_pack: np.ndarray,
+    t: float,
+    wind_p: np.ndarray,
+    turbulence: tuple[float, float, np.ndarray],
+) -> Handoff:
+    """Snatch at line stretch and the inflation schedule: the descent model's start.
+
+    ``y_pack`` is the line-stretch state at the event time ``t``; ``p`` the scenario's
+    packed parameters.  The filling time is ``inflation.fill_time`` or Knacke's
+    ``n D0 / V_ls`` with the airspeed at line stretch.
+    """
+    s, infl = scenario, scenario.inflation
+    n = L.RIGID_STATE_SIZE
+    u = _free_to_uav(y_pack[:n], p_free)
+    u, axis, omega_c, snatch = _snatch(u, y_pack[n : n + 3], y_pack[n + 3 : n + 6], p)
+    wind = wind_at(t, u.r[1], wind_p, *turbulence)
+    v_ls = float(np.linalg.norm(u.v - wind))
+    rho = _density(s, float(u.r[1]))
+    line_stretch = {
+        "t": t,
+        "height": float(u.r[1]),
+        "airspeed": v_ls,
+        "density": rho,
+        "dynamic_pressure": 0.5 * rho * v_ls**2,
+        "line_length": float(p[L.P_L_ADDED]),
+        **snatch,
+    }
+    p_main = p.copy()
+    t_fill = 0.0
+    if infl.model == "reduced_order":
+        t_fill = (
+            infl.fill_time
+            if infl.fill_time > 0
+            else fill_time(infl.fill_constant, s.parachute.diameter, max(v_ls, 0.1))
+        )
+        p_main[L.P_INFL_T0] = t
+        p_main[L.P_INFL_TF] = t_fill
+        p_main[L.P_INFL_EXP] = infl.growth_exponent
+        p_main[L.P_INFL_F0] = infl.initial_area_fraction
+        p_main[L.P_INFL_MOMENTUM] = 1.0 if infl.added_mass_momentum else 0.0
+    inflation = {
+        "model": infl.model,
+        "t_line_stretch": t,
+        "fill_time": t_fill,
+        "growth_exponent": infl.growth_exponent,
+        "initial_area_fraction": infl.initial_area_fraction,
+        "fill_constant": infl.fill_constant if infl.fill_time <= 0 else None,
+        "drag_area": float(p[L.P_CH_CD0] * p[L.P_CH_AREA]),
+        "system_mass": float(p[L.P_M_TOTAL]),
+        "opening_force_coefficient": infl.opening_force_coefficient,
+    }
+    y = _descent_state(model, u, axis, omega_c, p_main)
+    return Handoff(y, p_main, t_fill, line_stretch, inflation)
+
+
+def uav_at_cut(model: str, y: np.ndarray, p: np.ndarray) -> UavState:
+    """The UAV's own state from a descent-model state (the flight model's start)."""
+    return _to_uav(model, y, p)
+
+
 def _run_phases(m: _Machine, s: Scenario, model: str, p: np.ndarray) -> str:
     mi, infl = s.mission, s.inflation
-    l_joint = p[L.P_L_JOINT]
-    l_canopy = p[L.P_L_ADDED]
 
     if infl.external_state:
         state = load_inflated_state(infl.external_state)
@@ -881,78 +968,30 @@ def _run_phases(m: _Machine, s: Scenario, model: str, p: np.ndarray) -> str:
         p_main = p.copy()
     else:
         # ---- ejection: folded UAV + stowed pack, one free body
-        u0 = UavState(
-            np.array([0.0, s.deployment.altitude, 0.0]),
-            deployment_attitude(s),
-            deployment_velocity(s),
-            np.zeros(3),
-        )
-        y = _uav_to_free(u0, m.p_stowed)
+        y = ejection_state(s, m.p_stowed)
         reason, t, y = m.run(
             "ejection", "free", None, m.p_stowed, 0.0, y, mi.pack_release_delay, []
         )
         if reason == "ground":
             return _impact(m, t)
-        u = _free_to_uav(y, m.p_stowed)
 
         # ---- line stretch: pack trails on its drag until the lines are taut
-        c = u.dcm
-        r_j = u.r - l_joint * c[:, 0]
-        v_j = u.v + np.cross(c @ u.w, -l_joint * c[:, 0])
-        pack = np.concatenate([r_j, v_j - infl.pack_ejection_speed * c[:, 0]])
-        y = np.concatenate([_uav_to_free(u, m.p_free), pack])
+        y = line_stretch_state(s, y, m.p_stowed, m.p_free)
         p_free = m.p_free
-        n = L.RIGID_STATE_SIZE
+        dcm = np.empty((3, 3))
 
         def taut(t_, y_):
-            uu = _free_to_uav(y_[:n], p_free)
-            cc = uu.dcm
-            return np.linalg.norm(y_[n : n + 3] - (uu.r - l_joint * cc[:, 0])) - l_canopy
+            return pack.line_margin(np.ascontiguousarray(y_), p_free, dcm)
 
         reason, t, y = m.run(
             "line_stretch", "free", "pack", p_free, t, y, t + 60.0, [("line_stretch", taut, 1)]
         )
         if reason != "line_stretch":
             return _impact(m, t) if reason == "ground" else "t_end"
-        u = _free_to_uav(y[:n], p_free)
-        u, axis, omega_c, snatch = _snatch(u, y[n : n + 3], y[n + 3 : n + 6], p)
-        wind = wind_at(t, u.r[1], m.wp, *m.turb)
-        v_ls = float(np.linalg.norm(u.v - wind))
-        rho = _density(s, float(u.r[1]))
-        m.events["line_stretch"] = {
-            "t": t,
-            "height": float(u.r[1]),
-            "airspeed": v_ls,
-            "density": rho,
-            "dynamic_pressure": 0.5 * rho * v_ls**2,
-            "line_length": float(l_canopy),
-            **snatch,
-        }
-        p_main = p.copy()
-        t_fill = 0.0
-        if infl.model == "reduced_order":
-            t_fill = (
-                infl.fill_time
-                if infl.fill_time > 0
-                else fill_time(infl.fill_constant, s.parachute.diameter, max(v_ls, 0.1))
-            )
-            p_main[L.P_INFL_T0] = t
-            p_main[L.P_INFL_TF] = t_fill
-            p_main[L.P_INFL_EXP] = infl.growth_exponent
-            p_main[L.P_INFL_F0] = infl.initial_area_fraction
-            p_main[L.P_INFL_MOMENTUM] = 1.0 if infl.added_mass_momentum else 0.0
-        m.events["inflation"] = {
-            "model": infl.model,
-            "t_line_stretch": t,
-            "fill_time": t_fill,
-            "growth_exponent": infl.growth_exponent,
-            "initial_area_fraction": infl.initial_area_fraction,
-            "fill_constant": infl.fill_constant if infl.fill_time <= 0 else None,
-            "drag_area": float(p[L.P_CH_CD0] * p[L.P_CH_AREA]),
-            "system_mass": float(p[L.P_M_TOTAL]),
-            "opening_force_coefficient": infl.opening_force_coefficient,
-        }
-        y = _descent_state(model, u, axis, omega_c, p_main)
+        hand = line_stretch_handoff(s, model, p, p_free, y, t, m.wp, m.turb)
+        m.events["line_stretch"] = hand.line_stretch
+        m.events["inflation"] = hand.inflation
+        p_main, t_fill, y = hand.p, hand.fill_time, hand.y
 
         # ---- inflation
         if t_fill > 0:
@@ -1003,10 +1042,7 @@ def _run_phases(m: _Machine, s: Scenario, model: str, p: np.ndarray) -> str:
             "t_release": t,
         },
     }
-    flight = _flight_model(s, u, t)
-    if flight is None:
-        m.events["flight_model"] = "unavailable (models/flight.py not installed)"
-        return "flight_model_unavailable"
+    flight = FlightPhase(s, u, t)
     return _fly(m, s, flight, t, np.concatenate([flight.y0, r_can, v_can]))
 
 
@@ -1048,7 +1084,7 @@ def _descend_to_release(m: _Machine, s: Scenario, model: str, p_main, t, y):
     raise SimulationError(f"the release criteria were lost {_MAX_WATCH_CYCLES} times")
 
 
-def _fly(m: _Machine, s: Scenario, flight: _Flight, t: float, y: np.ndarray) -> str:
+def _fly(m: _Machine, s: Scenario, flight: FlightPhase, t: float, y: np.ndarray) -> str:
     """Wing deployment to the latch, pull-up to verified level flight, level flight."""
     pu = flight.pullup
     solver = {"method": pu.method, "rtol": pu.rtol, "atol": pu.atol, "max_step": pu.max_step}

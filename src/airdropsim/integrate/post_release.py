@@ -9,8 +9,7 @@ the cut, the signals the release detector reads, and the scipy (``solve_ivp``) r
 the last two segments.  The batch (compiled) runs go through ``batch.integrate_batch``
 with the same inputs.
 
-End point ``"folded_fall"`` (the only one until the wing deployment and pull-up of the
-mission phases exist): the UAV falls as one free rigid body in its folded
+End point ``"folded_fall"``: the UAV falls as one free rigid body in its folded
 configuration.  Its equations are the ones of the ``rigid`` model (the generated Kane
 kernel ``_generated/rigid_eom.py`` and the same folded-UAV loads ``physics/uav_aero.py``
 as under the canopy), with a UAV-only parameter vector (:func:`uav_only_params`):
@@ -57,7 +56,8 @@ __all__ = [
     "uav_state",
 ]
 
-#: Post-release phases a sample can end with (issue 5 adds wing deployment/pull-up).
+#: The post-release phase of a descent campaign (the mission end point ``level_flight``
+#: is ``analysis/mission_samples.py``, with the phases of ``integrate/phases.py``).
 END_POINTS = ("folded_fall",)
 
 #: The model the folded UAV falls with, for each descent model.

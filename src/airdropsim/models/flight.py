@@ -590,25 +590,85 @@ class TrimResult:
 
 def _open_loop(p: np.ndarray, delta_e: float, delta_a: float, throttle: float) -> np.ndarray:
     q = p.copy()
+    _set_open_loop(q, delta_e, delta_a, throttle)
+    return q
+
+
+@numba.njit(cache=True, nogil=True)
+def _set_open_loop(q, delta_e, delta_a, throttle):
+    """Turn the parameter vector ``q`` (in place) into the open-loop trim vector."""
     q[FP_T_RELEASE] = -1e6  # long after release: wings deployed, motor running
     q[FP_CTRL + C.K_MODE] = C.MODE_OPEN_LOOP
     q[FP_CTRL + C.K_OL_DE] = delta_e
     q[FP_CTRL + C.K_OL_DA] = delta_a
     q[FP_CTRL + C.K_OL_THR] = throttle
-    return q
+
+
+@numba.njit(cache=True, nogil=True)
+def _hamilton(a1, b1, c1, d1, a2, b2, c2, d2, out):
+    """``out = p q`` (scalar first), term for term as ``physics.rotation.quat_multiply``."""
+    out[0] = a1 * a2 - b1 * b2 - c1 * c2 - d1 * d2
+    out[1] = a1 * b2 + b1 * a2 + c1 * d2 - d1 * c2
+    out[2] = a1 * c2 - b1 * d2 + c1 * a2 + d1 * b2
+    out[3] = a1 * d2 + b1 * c2 - c1 * b2 + d1 * a2
+
+
+@numba.njit(cache=True, nogil=True)
+def _quat_pitch_yaw_roll(pitch, yaw, roll, out):
+    """Compiled ``physics.rotation.quat_from_pitch_yaw_roll`` (Z-Y-X chart) into ``out``.
+
+    ``qz(pitch) qy(yaw) qx(roll)``: about ground z, then the new y, then the new x.
+    """
+    cz = math.cos(pitch / 2)
+    sz = math.sin(pitch / 2)
+    cy = math.cos(yaw / 2)
+    sy = math.sin(yaw / 2)
+    cx = math.cos(roll / 2)
+    sx = math.sin(roll / 2)
+    zy = np.empty(4)
+    _hamilton(cz, 0.0 * sz, 0.0 * sz, 1.0 * sz, cy, 0.0 * sy, 1.0 * sy, 0.0 * sy, zy)
+    _hamilton(zy[0], zy[1], zy[2], zy[3], cx, 1.0 * sx, 0.0 * sx, 0.0 * sx, out)
+
+
+@numba.njit(cache=True, nogil=True)
+def _fill_trim_state(q, x, speed, height, y):
+    """Level-flight state of the trim unknowns ``x`` (pitch, yaw, roll, de, da, thr)."""
+    for k in range(FLIGHT_STATE_SIZE):
+        y[k] = 0.0
+    y[F_R + 1] = height
+    e = np.empty(4)
+    _quat_pitch_yaw_roll(x[0], x[1], x[2], e)
+    c = np.empty((3, 3))
+    quat_to_dcm(e, c)
+    for k in range(4):
+        y[F_Q + k] = e[k]
+    for k in range(3):  # c.T @ (speed, 0, 0)
+        y[F_V + k] = c[0, k] * speed
+    y[F_DL] = x[3] + x[4]
+    y[F_DR] = x[3] - x[4]
+    y[F_N] = x[5] * q[FP_PROP + A.PR_N_MAX]
+
+
+@numba.njit(cache=True, nogil=True)
+def _trim_residual(x, p, speed, height, wp, table, out):
+    """Body accelerations (6) of the open-loop level-flight state of ``x``, into ``out``."""
+    q = p.copy()
+    _set_open_loop(q, x[3], x[4], x[5])
+    y = np.empty(FLIGHT_STATE_SIZE)
+    _fill_trim_state(q, x, speed, height, y)
+    d = np.empty(FLIGHT_STATE_SIZE)
+    rhs(0.0, y, q, wp, 0.0, 1.0, table, d)
+    for k in range(6):
+        out[k] = d[F_V + k]
+
+
+#: Calm-air wind parameters of the trim (``pack_wind_params()``); only read by kernels.
+_CALM_AIR = pack_wind_params()
 
 
 def _trim_state(p, x, speed, height):
-    pitch, yaw, roll, de, da, thr = x
-    y = np.zeros(FLIGHT_STATE_SIZE)
-    y[F_R + 1] = height
-    q = quat_from_pitch_yaw_roll(pitch, yaw, roll)
-    c = np.empty((3, 3))
-    quat_to_dcm(q, c)
-    y[F_Q : F_Q + 4] = q
-    y[F_V : F_V + 3] = c.T @ np.array([speed, 0.0, 0.0])
-    y[F_DL], y[F_DR] = de + da, de - da
-    y[F_N] = thr * p[FP_PROP + A.PR_N_MAX]
+    y = np.empty(FLIGHT_STATE_SIZE)
+    _fill_trim_state(p, np.asarray(x, dtype=np.float64), float(speed), float(height), y)
     return y
 
 
@@ -617,11 +677,15 @@ def trim_level_flight(p: np.ndarray, speed: float, height: float) -> TrimResult:
 
     Unknowns: pitch, yaw and roll of the output chart, the symmetric and differential
     deflections and the throttle; equations: the six body accelerations vanish with
-    zero body rates (the propeller torque needs a little aileron and bank).
+    zero body rates (the propeller torque needs a little aileron and bank).  The
+    residual is one compiled call (:func:`_trim_residual`).
     """
     from scipy.optimize import root
 
-    wp = pack_wind_params()
+    p = np.ascontiguousarray(p, dtype=np.float64)
+    speed = float(speed)
+    height = float(height)
+    wp = _CALM_AIR
     table = np.zeros((1, 3))
     aero = p[FP_AERO : FP_AERO + A.N_AERO]
     rho = float(isa_density(height + p[FP_GROUND_ELEVATION]))
@@ -630,25 +694,24 @@ def trim_level_flight(p: np.ndarray, speed: float, height: float) -> TrimResult:
     alpha0 = (cl - aero[A.A_CL0]) / aero[A.A_CLA]
     de0 = -(aero[A.A_CM0] + aero[A.A_CMA] * alpha0) / aero[A.A_CMDE]
     x0 = np.array([alpha0, 0.0, 0.0, de0, 0.0, 0.7])
-    d = np.empty(FLIGHT_STATE_SIZE)
 
     def residual(x):
-        q = _open_loop(p, x[3], x[4], x[5])
-        y = _trim_state(q, x, speed, height)
-        rhs(0.0, y, q, wp, 0.0, 1.0, table, d)
-        return d[F_V : F_V + 6].copy()
+        out = np.empty(6)
+        _trim_residual(x, p, speed, height, wp, table, out)
+        return out
 
     sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
     x = sol.x
     res = float(np.max(np.abs(residual(x))))
     q = _open_loop(p, x[3], x[4], x[5])
     y = _trim_state(q, x, speed, height)
-    diag = diagnostics(np.array([0.0]), y[None, :], q)
+    diag = np.empty((1, N_DIAG))
+    _diagnostics_many(np.zeros(1), y[None, :], q, wp, 0.0, 1.0, table, diag)
     return TrimResult(
-        speed=float(speed),
-        height=float(height),
-        alpha=float(diag["alpha"][0]),
-        beta=float(diag["beta"][0]),
+        speed=speed,
+        height=height,
+        alpha=float(diag[0, D_ALPHA]),
+        beta=float(diag[0, D_BETA]),
         pitch=float(x[0]),
         yaw=float(x[1]),
         roll=float(x[2]),
@@ -656,7 +719,7 @@ def trim_level_flight(p: np.ndarray, speed: float, height: float) -> TrimResult:
         delta_a=float(x[4]),
         throttle=float(x[5]),
         rotor_speed=float(y[F_N]),
-        thrust=float(diag["thrust"][0]),
+        thrust=float(diag[0, D_THRUST]),
         state=y,
         params=q,
         residual=res,

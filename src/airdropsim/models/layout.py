@@ -130,4 +130,6 @@ P_INFL_TF = PARAMS.add("inflation_fill_time")  # filling time t_f, s (<= 0: off)
 P_INFL_EXP = PARAMS.add("inflation_exponent")  # growth exponent j, -
 P_INFL_F0 = PARAMS.add("inflation_initial_fraction")  # drag-area fraction at t0, -
 P_INFL_MOMENTUM = PARAMS.add("inflation_added_mass_momentum")  # 1.0: apply -dm_a/dt v_rel
+# the packed canopy trailing at line stretch (models/pack.py), its drag area C_D S, m^2
+P_PACK_CDS = PARAMS.add("pack_drag_area")
 N_PARAMS = PARAMS.size

@@ -92,6 +92,7 @@ def pack_params(scenario: Scenario) -> np.ndarray:
     p[L.P_CM_I : L.P_CM_I + 6] = modes.moment_coupling
     p[L.P_MODE_DIR : L.P_MODE_DIR + 6] = [MODE_DIRECTIONS[d] for d in modes.direction]
     p[L.P_PARTICIPATION : L.P_PARTICIPATION + 6] = modes.participation
+    p[L.P_PACK_CDS] = scenario.inflation.pack_drag_area
     _pack_rigid(p, scenario, geo)
     return p
 

@@ -242,12 +242,60 @@ def lift_drag_static(alpha, aero):
     return cl, cd
 
 
+#: Points of the angle-of-attack grid scanned by :func:`alpha_at_cl_max`.
+CL_MAX_GRID = 4001
+
+
+@numba.njit(cache=True, nogil=True)
+def _cl_max_scan(aero, num):
+    """Index, angle and ``C_L`` of the first maximum of the static lift on the grid.
+
+    The grid is ``np.linspace(0, min(2 alpha0 + 0.2, 1.2), num)``, built as numpy does
+    (``i * step + start``, last point exactly ``stop``); a NaN wins, as in ``np.argmax``.
+    """
+    stop = min(2.0 * aero[A_ALPHA0] + 0.2, 1.2)
+    step = stop / (num - 1)
+    best_i = 0
+    best_a = 0.0
+    best_cl = lift_drag_static(0.0, aero)[0]
+    if best_cl != best_cl:
+        return best_i, best_a, best_cl
+    for i in range(1, num):
+        a = stop if i == num - 1 else i * step
+        cl = lift_drag_static(a, aero)[0]
+        if cl != cl:
+            return i, a, cl
+        if cl > best_cl:
+            best_i = i
+            best_a = a
+            best_cl = cl
+    return best_i, best_a, best_cl
+
+
+_CL_MAX_MEMO: dict[bytes, tuple[float, float]] = {}
+_CL_MAX_MEMO_SIZE = 64
+
+
 def alpha_at_cl_max(aero: np.ndarray) -> tuple[float, float]:
-    """Angle of attack (rad) and value of the static lift maximum on the attached branch."""
-    alphas = np.linspace(0.0, min(2.0 * aero[A_ALPHA0] + 0.2, 1.2), 4001)
-    cl = np.array([lift_drag_static(a, aero)[0] for a in alphas])
-    i = int(np.argmax(cl))
-    return float(alphas[i]), float(cl[i])
+    """Angle of attack (rad) and value of the static lift maximum on the attached branch.
+
+    First maximum of ``lift_drag_static`` on ``np.linspace(0, min(2 alpha0 + 0.2, 1.2),
+    4001)`` (:data:`CL_MAX_GRID` points), scanned in one compiled loop.  The result
+    depends on ``aero`` alone and is remembered for the last few exact (bitwise)
+    coefficient vectors: a Monte Carlo run repeats the same airframe sample after
+    sample.
+    """
+    a = np.ascontiguousarray(aero, dtype=np.float64)
+    key = a.tobytes()
+    hit = _CL_MAX_MEMO.get(key)
+    if hit is not None:
+        return hit
+    _, alpha, cl = _cl_max_scan(a, CL_MAX_GRID)
+    out = (float(alpha), float(cl))
+    if len(_CL_MAX_MEMO) >= _CL_MAX_MEMO_SIZE:
+        _CL_MAX_MEMO.clear()
+    _CL_MAX_MEMO[key] = out
+    return out
 
 
 @numba.njit(cache=True, nogil=True)

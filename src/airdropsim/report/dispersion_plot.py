@@ -35,8 +35,10 @@ def plot_dispersion(result: CampaignResult, path: str | Path) -> Path:
     sm = result.summary
     cols = result.columns
     ok = result.ok()
-    x = np.asarray(cols["impact_x"], dtype=float)[ok]
-    z = np.asarray(cols["impact_z"], dtype=float)[ok]
+    # the campaign's end point: the impact point, or the level-flight point of a mission
+    x = np.asarray(cols["end_x"], dtype=float)[ok]
+    z = np.asarray(cols["end_z"], dtype=float)[ok]
+    what = "level flight" if sm.get("end_point") == "level_flight" else "impact"
     ref = sm.get("success_reference_point") or [math.nan, math.nan]
     tol = float(sm.get("tolerance_radius", 10.0))
     inside = np.hypot(x - ref[0], z - ref[1]) <= tol if np.all(np.isfinite(ref)) else ~ok[ok]
@@ -46,10 +48,10 @@ def plot_dispersion(result: CampaignResult, path: str | Path) -> Path:
     ax = fig.add_subplot(1, 1, 1)
     size = 14 if x.size < 2000 else 5
     ax.scatter(
-        x[inside], z[inside], s=size, c="tab:green", alpha=0.6, lw=0, label="impact (in tolerance)"
+        x[inside], z[inside], s=size, c="tab:green", alpha=0.6, lw=0, label=f"{what} (in tolerance)"
     )
     ax.scatter(
-        x[~inside], z[~inside], s=size, c="tab:red", alpha=0.6, lw=0, label="impact (outside)"
+        x[~inside], z[~inside], s=size, c="tab:red", alpha=0.6, lw=0, label=f"{what} (outside)"
     )
     mean = sm.get("mean_impact_point") or [math.nan, math.nan]
     for e in (sm.get("ellipses") or {}).values():
@@ -69,7 +71,7 @@ def plot_dispersion(result: CampaignResult, path: str | Path) -> Path:
             )
         )
     if np.all(np.isfinite(mean)):
-        ax.plot(*mean, marker="+", ms=14, mew=2, c="tab:blue", ls="none", label="mean impact")
+        ax.plot(*mean, marker="+", ms=14, mew=2, c="tab:blue", ls="none", label=f"mean {what}")
         cep = sm.get("cep50")
         if cep is not None and math.isfinite(cep):
             ax.add_patch(
@@ -90,7 +92,7 @@ def plot_dispersion(result: CampaignResult, path: str | Path) -> Path:
             ms=16,
             c="black",
             ls="none",
-            label="nominal impact" if nominal_is_ref else "reference (mean)",
+            label=f"nominal {what}" if nominal_is_ref else "reference (mean)",
         )
         ax.add_patch(
             Circle(
@@ -111,7 +113,7 @@ def plot_dispersion(result: CampaignResult, path: str | Path) -> Path:
     n = int(sm.get("samples", len(cols.get("index", []))))
     n_fail = n - int(ok.sum())
     ax.set_title(
-        f"Impact dispersion: {n} samples, {int(ok.sum())} impacts, {n_fail} failed "
+        f"{what.capitalize()} dispersion: {n} samples, {int(ok.sum())} ok, {n_fail} failed "
         f"({sm.get('model', '')}, seed {sm.get('seed', '')})",
         fontsize=11,
     )

@@ -1,0 +1,476 @@
+"""Monte Carlo samples of the whole mission: end point ``level_flight``.
+
+With ``end_point = "level_flight"`` a Monte Carlo sample is the mission of
+``integrate/phases.py`` -- ejection, line stretch, inflation, descent, release, wing
+deployment, pull-up -- and its end point is the point where level flight is reached (the
+start of the verified level interval, as ``airdropsim carp`` aims it).  The phases, their
+dynamics and their events are the mission's, with the same definitions:
+
+* every hand-off is the mission's own function (``phases.ejection_state``,
+  ``line_stretch_state``, ``line_stretch_handoff``, ``uav_at_cut``, ``FlightPhase``);
+* every stop is the same compiled event function (``batch.event_value``): line stretch,
+  the release criteria (a continuous event, held for ``release.dwell``, restarted when
+  lost) and the level-flight criteria (held for ``flight.pullup.level_dwell``);
+* the turbulence table is the mission's (``turbulence_table(s, mission.t_end)``), and
+  every phase stops at ``mission.t_end`` at the latest.
+
+Two engines, as for the descent campaigns:
+
+``batch`` (:func:`run_missions_batch`)
+    Each phase is one call of the compiled Dormand-Prince integrator
+    (``batch.integrate_batch``) for all samples of a chunk that reached it, with
+    per-sample start and end times and the phase's stop event; the release and level
+    watches loop over "criteria met" and "criteria lost" calls for the samples still
+    watching.  No output rows are kept: the sample's numbers are the states at the
+    events.
+``scipy`` (:func:`run_mission_sample`)
+    ``phases.run_mission`` itself (``solve_ivp``), the reference.
+
+The two take the same phases and events; their steps differ only where ``run_mission``
+splits a phase into segments for its output rows (``solve_ivp`` steps restart there),
+so their end points agree to the integration tolerance, not to the bit (tested).
+
+Differences from the descent end point ``folded_fall`` (kept as it was, for comparable
+results): there the descent starts inflated at the ``[deployment]`` state and the release
+is the first *output row* meeting the criteria (the paper's reading, as
+``airdropsim release``); here it is the mission's continuous event.
+
+Failure categories: ``ground_impact`` (the ground before level flight, in ejection, line
+stretch, inflation or the flight phases), ``no_release`` (the ground or ``mission.t_end``
+before the release criteria held for the dwell), ``ground_before_cut``,
+``no_level_flight`` (no level flight within ``flight.pullup.duration`` of the cut) and
+``numerical``.  Not recorded per sample: the peak load factor and minimum height of the
+pull-up (``simulate --mission`` reports them for one trajectory).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from airdropsim.analysis.sample_result import empty_result, fail
+from airdropsim.integrate import batch
+from airdropsim.integrate.phases import (
+    FlightPhase,
+    ejection_state,
+    free_uav_params,
+    initial_state_from_inflated,
+    line_stretch_handoff,
+    line_stretch_state,
+    run_mission,
+    uav_at_cut,
+)
+from airdropsim.integrate.post_release import uav_state
+from airdropsim.integrate.solve import SimulationError
+from airdropsim.models import flight as flight_model
+from airdropsim.models import layout as L
+from airdropsim.models.params import pack_params
+from airdropsim.models.system import no_turbulence, turbulence_table, wind_params
+from airdropsim.scenario.mission import load_inflated_state
+from airdropsim.scenario.schema import Scenario
+
+__all__ = [
+    "MISSION_END_POINT",
+    "groups",
+    "mission_turbulence",
+    "run_mission_sample",
+    "run_missions_batch",
+]
+
+MISSION_END_POINT = "level_flight"
+
+#: Most "criteria met, then lost within the dwell" cycles of a watch (as run_mission).
+MAX_WATCH_CYCLES = 1000
+
+#: Seconds the line stretch may take before the sample is declared stuck (as run_mission).
+LINE_STRETCH_TIMEOUT = 60.0
+
+
+def mission_turbulence(s: Scenario) -> tuple[float, float, np.ndarray] | None:
+    """The mission's turbulence table (``run_mission``'s), None without turbulence."""
+    if s.wind.turbulence == "none":
+        return None
+    return turbulence_table(s, s.mission.t_end)
+
+
+def groups(turbs: list) -> list[tuple[np.ndarray, Any]]:
+    """Samples sharing one turbulence argument: all (no turbulence) or one each."""
+    if all(tb is None for tb in turbs):
+        return [(np.arange(len(turbs)), None)]
+    return [(np.array([j]), tb) for j, tb in enumerate(turbs)]
+
+
+# ---------------------------------------------------------------------- batch engine
+class _Group:
+    """The samples of one batch call chain (one turbulence table)."""
+
+    def __init__(self, scenarios, results, model, turb, threads):
+        self.s = scenarios
+        self.res = results
+        self.model = model
+        self.turb = no_turbulence() if turb is None else turb
+        self.turb_arg = turb
+        self.threads = threads
+        self.n = len(scenarios)
+        self.alive = np.ones(self.n, dtype=bool)
+        self.w = np.stack([wind_params(s) for s in scenarios])
+        self.t_limit = np.array([s.mission.t_end for s in scenarios])
+        ig = scenarios[0].integrator
+        self.descent_solver = {"rtol": ig.rtol, "atol": ig.atol, "max_step": ig.max_step}
+        pu = scenarios[0].flight.pullup
+        self.flight_solver = {"rtol": pu.rtol, "atol": pu.atol, "max_step": pu.max_step}
+        self.max_steps = max(1, ig.max_rhs_evaluations // 6)
+
+    def stage(self, model, idx, y0, params, t0, t_end, solver, counter, **kw):
+        """One compiled call for samples ``idx``; adds the evaluations to ``counter``."""
+        r = batch.integrate_batch(
+            model,
+            y0,
+            params,
+            self.w[idx],
+            t0,
+            np.minimum(t_end, self.t_limit[idx]),
+            turbulence=self.turb_arg,
+            max_steps=self.max_steps,
+            threads=self.threads,
+            **solver,
+            **kw,
+        )
+        for a, j in enumerate(idx):
+            self.res[j][counter] += int(r.nfev[a])
+        return r
+
+    def numerical(self, j, phase, status, t):
+        what = (
+            "step limit reached (integrator.max_rhs_evaluations)"
+            if status == batch.STATUS_MAX_STEPS
+            else "integration failed (step-size underflow, non-finite state or blow-up)"
+        )
+        fail(self.res[j], "numerical", f"{phase}: {what} at t = {t:.4g} s")
+        self.alive[j] = False
+
+    def ground(self, j, phase, t, category="ground_impact"):
+        fail(self.res[j], category, f"ground contact in the {phase} phase at t = {t:.4g} s")
+        self.alive[j] = False
+
+
+def _live(mask: np.ndarray) -> np.ndarray:
+    return np.flatnonzero(mask)
+
+
+def _front(g: _Group) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Ejection, line stretch, inflation: ``(t, y, p_main)`` at the end of the inflation."""
+    s0, model = g.s[0], g.model
+    p = np.stack([pack_params(s) for s in g.s])
+    size = batch.MODEL_SIZES[model][0]
+    t = np.zeros(g.n)
+    y = np.zeros((g.n, size))
+    if s0.inflation.external_state:
+        state = load_inflated_state(s0.inflation.external_state)
+        for j, s in enumerate(g.s):
+            y[j] = initial_state_from_inflated(s, model, state, p[j])
+        t[:] = state.t
+        return t, y, p.copy()
+    p_stowed = np.stack([free_uav_params(q, pack_mass=q[L.P_M_CHUTE]) for q in p])
+    p_free = np.stack([free_uav_params(q) for q in p])
+    y_ej = np.stack([ejection_state(s, p_stowed[j]) for j, s in enumerate(g.s)])
+    delay = np.array([s.mission.pack_release_delay for s in g.s])
+    idx = _live(delay > 0)
+    if idx.size:
+        r = g.stage(
+            "rigid", idx, y_ej[idx], p_stowed[idx], 0.0 * delay[idx], delay[idx],
+            g.descent_solver, "descent_rhs_evaluations",
+        )  # fmt: skip
+        for a, j in enumerate(idx):
+            st = int(r.status[a])
+            if st == batch.STATUS_GROUND:
+                g.ground(j, "ejection", r.t_final[a])
+            elif st != batch.STATUS_T_END:
+                g.numerical(j, "ejection", st, r.t_final[a])
+            t[j], y_ej[j] = r.t_final[a], r.y_final[a]
+    # line stretch
+    idx = _live(g.alive)
+    y_pack = np.stack([line_stretch_state(g.s[j], y_ej[j], p_stowed[j], p_free[j]) for j in idx])
+    p_main = p.copy()
+    t_fill = np.zeros(g.n)
+    if idx.size:
+        r = g.stage(
+            "pack", idx, y_pack, p_free[idx], t[idx], t[idx] + LINE_STRETCH_TIMEOUT,
+            g.descent_solver, "descent_rhs_evaluations",
+            event=batch.EVENT_LINE_STRETCH, event_direction=1,
+        )  # fmt: skip
+        for a, j in enumerate(idx):
+            st = int(r.status[a])
+            if st == batch.STATUS_GROUND:
+                g.ground(j, "line_stretch", r.t_final[a])
+                continue
+            if st == batch.STATUS_T_END:
+                fail(g.res[j], "numerical", f"no line stretch by t = {r.t_final[a]:.4g} s")
+                g.alive[j] = False
+                continue
+            if st != batch.STATUS_EVENT:
+                g.numerical(j, "line_stretch", st, r.t_final[a])
+                continue
+            t[j] = r.t_final[a]
+            g.res[j]["line_stretch_t"] = float(t[j])
+            hand = line_stretch_handoff(
+                g.s[j], model, p[j], p_free[j], r.y_final[a], float(t[j]), g.w[j], g.turb
+            )
+            y[j], p_main[j], t_fill[j] = hand.y, hand.p, hand.fill_time
+    # inflation: the reduced-order schedule is in p_main (as run_mission's phase)
+    idx = _live(g.alive & (t_fill > 0))
+    if idx.size:
+        r = g.stage(
+            model, idx, y[idx], p_main[idx], t[idx], t[idx] + t_fill[idx],
+            g.descent_solver, "descent_rhs_evaluations",
+        )  # fmt: skip
+        for a, j in enumerate(idx):
+            st = int(r.status[a])
+            if st == batch.STATUS_GROUND:
+                g.ground(j, "inflation", r.t_final[a])
+            elif st != batch.STATUS_T_END:
+                g.numerical(j, "inflation", st, r.t_final[a])
+            t[j], y[j] = r.t_final[a], r.y_final[a]
+    return t, y, p_main
+
+
+def _watch(g, model, t, y, p, ev, dwell, horizon, solver, counter, names):
+    """The "criteria met, held for the dwell" loop of ``run_mission`` for all samples.
+
+    ``names`` = (phase, no-criteria category, its reason, ground category, event).
+    Returns ``(t_met, y_met)``: the time and state at which the criteria started to hold
+    (the verified interval's start); ``t``/``y`` are left at its end (the dwell's).
+    """
+    phase, none_category, none_reason, ground_category, event = names
+    model_id = batch.MODEL_IDS[model]
+    t_met = np.full(g.n, math.nan)
+    y_met = np.full_like(y, math.nan)
+    pending = g.alive.copy()
+    searching = np.zeros(g.n, dtype=bool)
+    tt0, tdt, table = g.turb
+    dcm = np.empty((3, 3))
+    for j in _live(pending):
+        v = batch.event_value(
+            event, model_id, float(t[j]), np.ascontiguousarray(y[j]), p[j], g.w[j], tt0, tdt,
+            table, ev[j], dcm,
+        )  # fmt: skip
+        searching[j] = v < 0.0
+    for _ in range(MAX_WATCH_CYCLES):
+        idx = _live(pending & searching & g.alive)
+        if idx.size:
+            r = g.stage(
+                model, idx, y[idx], p[idx], t[idx], horizon[idx], solver, counter,
+                event=event, event_direction=1, event_params=ev[idx],
+            )  # fmt: skip
+            for a, j in enumerate(idx):
+                st = int(r.status[a])
+                if st == batch.STATUS_GROUND:
+                    fail(
+                        g.res[j], ground_category,
+                        f"ground contact at t = {r.t_final[a]:.4g} s, before {none_reason}",
+                    )  # fmt: skip
+                    g.alive[j] = False
+                elif st == batch.STATUS_T_END:
+                    fail(g.res[j], none_category, f"{none_reason} by t = {r.t_final[a]:.4g} s")
+                    g.alive[j] = False
+                elif st != batch.STATUS_EVENT:
+                    g.numerical(j, phase, st, r.t_final[a])
+                else:
+                    t[j], y[j] = r.t_final[a], r.y_final[a]
+                    searching[j] = False
+        pending &= g.alive
+        idx = _live(pending)
+        for j in idx:
+            t_met[j], y_met[j] = t[j], y[j]
+        held = idx[dwell[idx] > 0]
+        if held.size:
+            r = g.stage(
+                model, held, y[held], p[held], t[held], t[held] + dwell[held], solver, counter,
+                event=event, event_direction=-1, event_params=ev[held],
+            )  # fmt: skip
+            for a, j in enumerate(held):
+                st = int(r.status[a])
+                t[j], y[j] = r.t_final[a], r.y_final[a]
+                if st == batch.STATUS_GROUND:
+                    g.ground(j, phase, r.t_final[a], ground_category)
+                elif st == batch.STATUS_EVENT:
+                    searching[j] = True  # lost within the dwell: watch again
+                elif st == batch.STATUS_T_END:
+                    pending[j] = False  # verified
+                else:
+                    g.numerical(j, phase, st, r.t_final[a])
+        pending[idx[dwell[idx] <= 0]] = False
+        pending &= g.alive
+        if not pending.any():
+            return t_met, y_met
+    for j in _live(pending):
+        fail(g.res[j], "numerical", f"{phase}: criteria lost {MAX_WATCH_CYCLES} times")
+        g.alive[j] = False
+    return t_met, y_met
+
+
+def _run_group(g: _Group) -> None:
+    model = g.model
+    t, y, p = _front(g)
+    # descent to the verified release (the continuous release event of run_mission)
+    ev = np.stack([batch.release_event_params(s) for s in g.s])
+    dwell = np.array([s.release.dwell for s in g.s])
+    _watch(
+        g, model, t, y, p, ev, dwell, g.t_limit.copy(), g.descent_solver,
+        "descent_rhs_evaluations",
+        ("descent", "no_release", "the release criteria held", "no_release",
+         batch.EVENT_RELEASE),
+    )  # fmt: skip
+    idx = _live(g.alive)
+    if idx.size:
+        st = uav_state(model, y[idx], p[idx])
+        hanging = np.array([g.s[j].release.hanging_pitch for j in idx])
+        for a, j in enumerate(idx):
+            res = g.res[j]
+            res["release_t"] = float(t[j])
+            for k in ("x", "y", "z", "vx", "vz"):
+                res[f"release_{k}"] = float(st[k][a])
+            res["release_descent_rate"] = float(-st["vy"][a])
+            res["release_pitch_deviation"] = float(st["pitch"][a] - hanging[a])
+    # the release mechanism's delay, still under the canopy
+    delay = np.array([s.release.mechanism_delay for s in g.s])
+    idx = _live(g.alive & (delay > 0))
+    if idx.size:
+        r = g.stage(
+            model, idx, y[idx], p[idx], t[idx], t[idx] + delay[idx], g.descent_solver,
+            "fall_rhs_evaluations",
+        )  # fmt: skip
+        for a, j in enumerate(idx):
+            st = int(r.status[a])
+            if st == batch.STATUS_GROUND:
+                g.ground(j, "release", r.t_final[a], "ground_before_cut")
+            elif st != batch.STATUS_T_END:
+                g.numerical(j, "release", st, r.t_final[a])
+            t[j], y[j] = r.t_final[a], r.y_final[a]
+    # the cut: the UAV alone, wings unfolding, then the pull-up law
+    idx = _live(g.alive)
+    if not idx.size:
+        return
+    phases = {}
+    for j in idx:
+        u = uav_at_cut(model, y[j], p[j])
+        phases[j] = FlightPhase(g.s[j], u, float(t[j]))
+        res = g.res[j]
+        res["cut_t"] = float(t[j])
+        res["cut_x"], res["cut_y"], res["cut_z"] = (float(v) for v in u.r)
+    size, width = batch.MODEL_SIZES["flight"]
+    yf = np.zeros((g.n, size))
+    pf = np.zeros((g.n, width))
+    t_latch = np.zeros(g.n)
+    horizon = np.zeros(g.n)
+    ev = np.zeros((g.n, batch.EVENT_SIZE))
+    level_dwell = np.zeros(g.n)
+    for j, fp in phases.items():
+        yf[j], pf[j], t_latch[j] = fp.y0, fp.p, fp.t_latch
+        horizon[j] = fp.t_cut + fp.pullup.duration
+        ev[j] = fp.level_params()
+        level_dwell[j] = fp.pullup.level_dwell
+    idx = _live(g.alive & (t_latch > t))
+    if idx.size:
+        r = g.stage(
+            "flight", idx, yf[idx], pf[idx], t[idx], t_latch[idx], g.flight_solver,
+            "fall_rhs_evaluations",
+        )  # fmt: skip
+        for a, j in enumerate(idx):
+            st = int(r.status[a])
+            if st == batch.STATUS_GROUND:
+                g.ground(j, "wing_deployment", r.t_final[a])
+            elif st != batch.STATUS_T_END:
+                g.numerical(j, "wing_deployment", st, r.t_final[a])
+            t[j], yf[j] = r.t_final[a], r.y_final[a]
+    t_level, y_level = _watch(
+        g, "flight", t, yf, pf, ev, level_dwell, horizon, g.flight_solver,
+        "fall_rhs_evaluations",
+        ("pull_up", "no_level_flight", "level flight was reached", "ground_impact",
+         batch.EVENT_LEVEL),
+    )  # fmt: skip
+    for j in _live(g.alive):
+        _level(g.res[j], t_level[j], y_level[j], pf[j], g.w[j], g.turb)
+
+
+def _level(res, t_level, y_level, pf, wp, turb) -> None:
+    f = flight_model
+    d = f.diagnostics(np.array([t_level]), y_level[None, :], pf, wp, turb)
+    res["level_t"] = float(t_level)
+    res["level_x"] = float(y_level[f.F_R])
+    res["level_y"] = float(y_level[f.F_R + 1])
+    res["level_z"] = float(y_level[f.F_R + 2])
+    res["level_airspeed"] = float(d["airspeed"][0])
+    res["altitude_loss"] = float(res["cut_y"] - res["level_y"])
+    res["end_t"], res["end_x"], res["end_z"] = res["level_t"], res["level_x"], res["level_z"]
+
+
+def run_missions_batch(
+    scenarios: list[Scenario], model: str = "multibody", threads: int | None = None
+) -> list[dict[str, Any]]:
+    """Mission samples with the compiled batch engine (module docstring); one dict each."""
+    results = [empty_result() for _ in scenarios]
+    turbs = [mission_turbulence(s) for s in scenarios]
+    for idx, turb in groups(turbs):
+        g = _Group([scenarios[j] for j in idx], [results[j] for j in idx], model, turb, threads)
+        _run_group(g)
+    return results
+
+
+# ---------------------------------------------------------------------- scipy engine
+_GROUND_CATEGORY = {
+    "descent": "no_release",
+    "release": "ground_before_cut",
+}
+
+
+def run_mission_sample(s: Scenario, model: str = "multibody") -> dict[str, Any]:
+    """One mission sample with ``phases.run_mission`` (``solve_ivp``), the reference."""
+    res = empty_result()
+    try:
+        m = run_mission(s, model, turbulence=mission_turbulence(s) or no_turbulence())
+    except SimulationError as err:
+        fail(res, "numerical", str(err))
+        return res
+    res["descent_rhs_evaluations"] = int(m.rhs_evaluations)  # the whole mission
+    ev = m.events
+    if "line_stretch" in ev:
+        res["line_stretch_t"] = float(ev["line_stretch"]["t"])
+    rel = m.phase("release")
+    if rel is not None:
+        st = rel.start
+        res["release_t"] = float(rel.t_start)
+        for k in ("x", "y", "z", "vx", "vz"):
+            res[f"release_{k}"] = float(st[k])
+        res["release_descent_rate"] = float(st["descent_rate"])
+        res["release_pitch_deviation"] = float(st["pitch_deviation"])
+    if "cut" in ev:
+        res["cut_t"] = float(ev["cut"]["t"])
+        res["cut_x"], res["cut_y"], res["cut_z"] = (
+            float(v) for v in ev["cut"]["state"]["position"]
+        )
+    if m.outcome == "level_flight":
+        lv = m.phase("level_flight")
+        st = lv.start
+        res["level_t"] = float(lv.t_start)
+        res["level_x"], res["level_y"], res["level_z"] = (
+            float(st["x"]),
+            float(st["y"]),
+            float(st["z"]),
+        )
+        res["level_airspeed"] = float(st["airspeed"])
+        res["altitude_loss"] = float(res["cut_y"] - res["level_y"])
+        res["end_t"], res["end_x"], res["end_z"] = res["level_t"], res["level_x"], res["level_z"]
+        return res
+    if m.outcome == "ground_impact":
+        phase = ev["ground_impact"]["phase"]
+        t = ev["ground_impact"]["t"]
+        category = _GROUND_CATEGORY.get(phase, "ground_impact")
+        fail(res, category, f"ground contact in the {phase} phase at t = {t:.4g} s")
+    elif m.outcome == "no_level_flight":
+        fail(res, "no_level_flight", ev.get("pullup_reason", "no level flight"))
+    else:
+        fail(res, "no_release", ev.get("release_reason", f"mission ended: {m.outcome}"))
+    return res

@@ -1,0 +1,192 @@
+"""Monte Carlo samples of the whole mission (end point ``level_flight``).
+
+The compiled batch engine runs every phase of ``phases.run_mission`` with the same
+hand-offs and the same compiled event functions; ``run_mission`` itself is the scipy
+reference.  Tolerances:
+
+* up to the cut both take the same RK45 steps (the same tableau, error norm and step
+  control; the batch engine is tested step for step against ``solve_ivp`` elsewhere),
+  so the line-stretch, release and cut times agree to rounding (1e-9 s);
+* in the flight phases ``run_mission`` integrates the drifting canopy in the same
+  ``solve_ivp`` system (its output needs it), so the error norm -- and the steps --
+  differ; at rtol = atol = 1e-6 the level-flight point then agrees to well under a
+  centimetre (0.2 mm seen on the reference case), so 1 cm, and its time to 1 ms.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from airdropsim.analysis import mission_samples as ms
+from airdropsim.analysis import montecarlo as mc
+from airdropsim.integrate import batch
+from airdropsim.integrate.phases import (
+    ejection_state,
+    free_uav_params,
+    line_stretch_state,
+    run_mission,
+)
+from airdropsim.models import layout as L
+from airdropsim.models import pack
+from airdropsim.models.params import pack_params
+from airdropsim.models.system import wind_params
+from airdropsim.physics.rotation import quat_to_dcm
+from airdropsim.scenario.load import reference_scenario
+
+from .test_montecarlo import assert_one_line_error, run_cli
+
+EXACT_T = 1e-9  # s: same steps up to the cut
+LEVEL_POINT = 0.01  # m: the flight phases' steps differ (module docstring)
+LEVEL_TIME = 1e-3  # s
+
+TURBULENT = [
+    "wind.speed=5",
+    "wind.from_heading=300",
+    'wind.turbulence="moderate"',
+    "wind.turbulence_seed=3",
+]
+
+
+def _compare(a, b):
+    assert a["status"] == b["status"] == "ok", (a["status"], b["status"])
+    for key in ("line_stretch_t", "release_t", "cut_t"):
+        assert abs(a[key] - b[key]) <= EXACT_T, (key, a[key], b[key])
+    for key in ("release_x", "release_y", "release_z", "cut_x", "cut_y", "cut_z"):
+        assert abs(a[key] - b[key]) <= 1e-6, (key, a[key], b[key])
+    d = math.dist(
+        (a["level_x"], a["level_y"], a["level_z"]), (b["level_x"], b["level_y"], b["level_z"])
+    )
+    assert d <= LEVEL_POINT, d
+    assert abs(a["level_t"] - b["level_t"]) <= LEVEL_TIME
+
+
+@pytest.mark.parametrize("overrides", [[], TURBULENT], ids=["calm", "turbulent"])
+def test_batch_mission_matches_run_mission(overrides):
+    s = reference_scenario(overrides)
+    a = ms.run_missions_batch([s])[0]
+    b = ms.run_mission_sample(s)
+    _compare(a, b)
+    # the end point is the level-flight point; it lies ahead of the cut, lower
+    assert (a["end_x"], a["end_z"]) == (a["level_x"], a["level_z"])
+    assert a["level_x"] > a["cut_x"] and 0 < a["level_y"] < a["cut_y"]
+    assert a["altitude_loss"] == pytest.approx(a["cut_y"] - a["level_y"])
+    # and it is the first row of run_mission's level-flight phase
+    m = run_mission(s)
+    lv = m.phase("level_flight")
+    assert abs(lv.start["x"] - b["level_x"]) < 1e-12 and m.outcome == "level_flight"
+
+
+def test_samples_of_a_batch_do_not_interact():
+    base = reference_scenario()
+    others = [reference_scenario([f"uav.mass={m}"]) for m in (5.2, 6.0)]
+    alone = ms.run_missions_batch([base])[0]
+    together = ms.run_missions_batch([others[0], base, others[1]])[1]
+    for key in ("release_t", "cut_t", "level_t", "level_x", "level_y", "level_z"):
+        assert alone[key] == together[key], key  # to the bit
+
+
+def test_release_event_is_located_at_the_analytic_time():
+    """Point mass in vacuum: the descent rate reaches 20 m/s at t = (20 - v0) / g."""
+    s = reference_scenario(['atmosphere.model="vacuum"'])
+    p = pack_params(s)
+    y0 = np.zeros(L.POINTMASS_STATE_SIZE)
+    y0[L.M_R + 1] = 2000.0
+    y0[L.M_V] = 10.0
+    y0[L.M_V + 1] = -3.0
+    ev = np.zeros(batch.EVENT_SIZE)
+    ev[:6] = (180.0, 0.0, 1e3, 1e3, 20.0, 1e3)  # only the descent-rate floor binds
+    r = batch.integrate_batch(
+        "pointmass", y0[None], p, wind_params(s), 0.0, 60.0,
+        event=batch.EVENT_RELEASE, event_direction=1, event_params=ev,
+    )  # fmt: skip
+    g = p[L.P_GRAVITY]
+    assert r.status[0] == batch.STATUS_EVENT
+    assert r.t_final[0] == pytest.approx((20.0 - 3.0) / g, abs=1e-10)
+    assert -r.y_final[0, L.M_V + 1] == pytest.approx(20.0, abs=1e-9)
+    # the opposite direction ignores the upward crossing: the fall runs to the ground
+    down = batch.integrate_batch(
+        "pointmass", y0[None], p, wind_params(s), 0.0, 60.0,
+        event=batch.EVENT_RELEASE, event_direction=-1, event_params=ev,
+    )  # fmt: skip
+    assert down.status[0] == batch.STATUS_GROUND
+
+
+def test_line_stretch_event_is_located_where_the_lines_come_taut():
+    s = reference_scenario()
+    p = pack_params(s)
+    p_stowed = free_uav_params(p, pack_mass=p[L.P_M_CHUTE])
+    p_free = free_uav_params(p)
+    ej = batch.integrate_batch(
+        "rigid", ejection_state(s, p_stowed)[None], p_stowed, wind_params(s), 0.0,
+        s.mission.pack_release_delay,
+    )  # fmt: skip
+    y0 = line_stretch_state(s, ej.y_final[0], p_stowed, p_free)
+    r = batch.integrate_batch(
+        "pack", y0[None], p_free, wind_params(s), ej.t_final, ej.t_final + 60.0,
+        event=batch.EVENT_LINE_STRETCH, event_direction=1,
+    )  # fmt: skip
+    assert r.status[0] == batch.STATUS_EVENT
+    y = r.y_final[0]
+    c = np.empty((3, 3))
+    quat_to_dcm(y[L.R_Q : L.R_Q + 4], c)
+    joint = y[L.R_R_CM : L.R_R_CM + 3] + (p_free[L.P_RB_X_UAV] - p_free[L.P_L_JOINT]) * c[:, 0]
+    distance = np.linalg.norm(y[pack.K_R : pack.K_R + 3] - joint)
+    assert distance == pytest.approx(p[L.P_L_ADDED], abs=1e-9)  # Brent to ~1e-12 s
+    assert abs(r.t_final[0] - run_mission(s).events["line_stretch"]["t"]) <= EXACT_T
+
+
+@pytest.mark.parametrize(
+    "overrides, category",
+    [
+        (["deployment.altitude=60"], "no_release"),
+        (["flight.pullup.duration=1.5"], "no_level_flight"),
+    ],
+    ids=["low-drop", "short-pullup"],
+)
+def test_failures_agree_between_engines(overrides, category):
+    s = reference_scenario(overrides)
+    a = ms.run_missions_batch([s])[0]
+    b = ms.run_mission_sample(s)
+    assert a["failure"] == b["failure"] == category, (a["status"], b["status"])
+
+
+def test_mission_campaign_is_reproducible_across_workers(tmp_path):
+    s = reference_scenario()
+    camp = mc.Campaign(s, 5, end_point="level_flight", chunk_size=4)
+    one = mc.run_campaign(camp, 10, tmp_path / "one", workers=1)
+    mc.run_campaign(
+        mc.Campaign(s, 5, end_point="level_flight", chunk_size=3), 10, tmp_path / "two", workers=2
+    )
+    assert (tmp_path / "one" / "samples.csv").read_bytes() == (
+        tmp_path / "two" / "samples.csv"
+    ).read_bytes()
+    sm = one.result.summary
+    assert sm["end_point"] == "level_flight"
+    cols = one.result.columns
+    ok = cols["status"] == "ok"
+    assert ok.sum() >= 8
+    assert np.array_equal(cols["end_x"][ok], cols["level_x"][ok])
+    assert np.all(cols["level_y"][ok] > 0)
+    assert "level-flight point" in sm["success_definition"]
+
+
+def test_mission_campaign_cli_writes_its_files(tmp_path):
+    out = tmp_path / "mc"
+    proc = run_cli(
+        "montecarlo", "--samples", "6", "--chunk-size", "3", "--end-point", "level_flight",
+        "--workers", "1", "--out", str(out),
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "level-flight point" in proc.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["end_point"] == "level_flight" and summary["samples"] == 6
+    assert (out / "dispersion.png").stat().st_size > 10_000
+
+
+def test_unknown_end_point_is_one_line_error(tmp_path):
+    proc = run_cli("montecarlo", "--samples", "2", "--end-point", "cruise", "--out", str(tmp_path))
+    assert_one_line_error(proc, "--end-point")
