@@ -4,13 +4,18 @@ The compiled batch engine runs every phase of ``phases.run_mission`` with the sa
 hand-offs and the same compiled event functions; ``run_mission`` itself is the scipy
 reference.  Tolerances:
 
-* up to the cut both take the same RK45 steps (the same tableau, error norm and step
-  control; the batch engine is tested step for step against ``solve_ivp`` elsewhere),
-  so the line-stretch, release and cut times agree to rounding (1e-9 s);
-* in the flight phases ``run_mission`` integrates the drifting canopy in the same
-  ``solve_ivp`` system (its output needs it), so the error norm -- and the steps --
-  differ; at rtol = atol = 1e-6 the level-flight point then agrees to well under a
-  centimetre (0.2 mm seen on the reference case), so 1 cm, and its time to 1 ms.
+* both take the same RK45 steps (the same tableau, error norm and step control; the
+  batch engine is tested step for step against ``solve_ivp`` elsewhere), so the line
+  stretch (a smooth distance) agrees to rounding, 1e-9 s;
+* the release and level events are located on each solver's own fourth-order dense
+  output (scipy's RK45 interpolant vs the dopri5 continuous extension), and the
+  release margin is a min() of criteria that the turbulence makes cross zero at a
+  shallow slope: 1.2e-4 s seen (1e-15 s in calm air), so 1e-3 s and 2 cm at release
+  and cut;
+* from the cut on ``run_mission`` also integrates the drifting canopy in the same
+  ``solve_ivp`` system (its output needs it), so the error norm and the steps differ:
+  the level-flight point agreed to 0.2 mm (calm) and 7.5 mm (moderate turbulence) at
+  rtol = atol = 1e-6, so 5 cm.
 """
 
 from __future__ import annotations
@@ -35,17 +40,21 @@ from airdropsim.models import pack
 from airdropsim.models.params import pack_params
 from airdropsim.models.system import wind_params
 from airdropsim.physics.rotation import quat_to_dcm
+from airdropsim.results.campaign import read_samples_csv
 from airdropsim.scenario.load import reference_scenario
+from tests.reference.png import assert_png
 
 from .test_montecarlo import assert_one_line_error, run_cli
 
-EXACT_T = 1e-9  # s: same steps up to the cut
-LEVEL_POINT = 0.01  # m: the flight phases' steps differ (module docstring)
+EXACT_T = 1e-9  # s: line stretch, same steps (module docstring)
+EVENT_T = 1e-3  # s: events on different dense outputs
+EVENT_POINT = 0.02  # m
+LEVEL_POINT = 0.05  # m: the flight phases' steps differ
 LEVEL_TIME = 1e-3  # s
 
-TURBULENT = [
+TURBULENT = [  # a headwind: a crosswind above 1 m/s breaks the release criteria
     "wind.speed=5",
-    "wind.from_heading=300",
+    "wind.from_heading=0",
     'wind.turbulence="moderate"',
     "wind.turbulence_seed=3",
 ]
@@ -53,10 +62,11 @@ TURBULENT = [
 
 def _compare(a, b):
     assert a["status"] == b["status"] == "ok", (a["status"], b["status"])
-    for key in ("line_stretch_t", "release_t", "cut_t"):
-        assert abs(a[key] - b[key]) <= EXACT_T, (key, a[key], b[key])
+    assert abs(a["line_stretch_t"] - b["line_stretch_t"]) <= EXACT_T
+    for key in ("release_t", "cut_t"):
+        assert abs(a[key] - b[key]) <= EVENT_T, (key, a[key], b[key])
     for key in ("release_x", "release_y", "release_z", "cut_x", "cut_y", "cut_z"):
-        assert abs(a[key] - b[key]) <= 1e-6, (key, a[key], b[key])
+        assert abs(a[key] - b[key]) <= EVENT_POINT, (key, a[key], b[key])
     d = math.dist(
         (a["level_x"], a["level_y"], a["level_z"]), (b["level_x"], b["level_y"], b["level_z"])
     )
@@ -142,16 +152,18 @@ def test_line_stretch_event_is_located_where_the_lines_come_taut():
 @pytest.mark.parametrize(
     "overrides, category",
     [
-        (["deployment.altitude=60"], "no_release"),
+        (["deployment.altitude=60"], "ground_impact"),  # released, crashes in the pull-up
+        (["deployment.altitude=25"], "no_release"),  # the ground before the criteria hold
         (["flight.pullup.duration=1.5"], "no_level_flight"),
     ],
-    ids=["low-drop", "short-pullup"],
+    ids=["crash-in-pull-up", "ground-before-release", "short-pull-up"],
 )
 def test_failures_agree_between_engines(overrides, category):
     s = reference_scenario(overrides)
     a = ms.run_missions_batch([s])[0]
     b = ms.run_mission_sample(s)
     assert a["failure"] == b["failure"] == category, (a["status"], b["status"])
+    assert a["status"] == b["status"]  # the same phase and time (4 digits)
 
 
 def test_mission_campaign_is_reproducible_across_workers(tmp_path):
@@ -174,17 +186,29 @@ def test_mission_campaign_is_reproducible_across_workers(tmp_path):
     assert "level-flight point" in sm["success_definition"]
 
 
-def test_mission_campaign_cli_writes_its_files(tmp_path):
+def test_mission_campaign_cli_and_simulate_sample_reproduce_a_row(tmp_path):
     out = tmp_path / "mc"
     proc = run_cli(
         "montecarlo", "--samples", "6", "--chunk-size", "3", "--end-point", "level_flight",
-        "--workers", "1", "--out", str(out),
+        "--seed", "4", "--workers", "1", "--out", str(out),
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "level-flight point" in proc.stdout
     summary = json.loads((out / "summary.json").read_text())
     assert summary["end_point"] == "level_flight" and summary["samples"] == 6
-    assert (out / "dispersion.png").stat().st_size > 10_000
+    assert_png(out / "dispersion.png")
+    # simulate --sample K --mission: the row to the bit, and the sample's mission files
+    cols = read_samples_csv(out / "samples.csv")
+    k = int(np.flatnonzero(cols["status"] == "ok")[-1])
+    one = tmp_path / "one"
+    proc = run_cli("simulate", "--sample", str(k), "--seed", "4", "--mission", "--out", str(one))
+    assert proc.returncode == 0, proc.stderr
+    row = json.loads((one / "sample.json").read_text())
+    for key in ("release_t", "cut_t", "level_t", "level_x", "level_y", "level_z", "end_x"):
+        assert row[key] == cols[key][k], key
+    assert f"level_x = {row['level_x']!r}" in proc.stdout
+    phases = np.genfromtxt(one / "trajectory.csv", delimiter=",", names=True)["phase"]
+    assert phases.max() == 7  # the sample's own mission reached level flight
 
 
 def test_unknown_end_point_is_one_line_error(tmp_path):

@@ -239,7 +239,8 @@ def _front(g: _Group) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 def _watch(g, model, t, y, p, ev, dwell, horizon, solver, counter, names):
     """The "criteria met, held for the dwell" loop of ``run_mission`` for all samples.
 
-    ``names`` = (phase, no-criteria category, its reason, ground category, event).
+    ``names`` = (phase, no-criteria category, its message (``run_mission``'s), ground
+    category, event).
     Returns ``(t_met, y_met)``: the time and state at which the criteria started to hold
     (the verified interval's start); ``t``/``y`` are left at its end (the dwell's).
     """
@@ -267,13 +268,9 @@ def _watch(g, model, t, y, p, ev, dwell, horizon, solver, counter, names):
             for a, j in enumerate(idx):
                 st = int(r.status[a])
                 if st == batch.STATUS_GROUND:
-                    fail(
-                        g.res[j], ground_category,
-                        f"ground contact at t = {r.t_final[a]:.4g} s, before {none_reason}",
-                    )  # fmt: skip
-                    g.alive[j] = False
+                    g.ground(j, phase, r.t_final[a], ground_category)
                 elif st == batch.STATUS_T_END:
-                    fail(g.res[j], none_category, f"{none_reason} by t = {r.t_final[a]:.4g} s")
+                    fail(g.res[j], none_category, none_reason(j))
                     g.alive[j] = False
                 elif st != batch.STATUS_EVENT:
                     g.numerical(j, phase, st, r.t_final[a])
@@ -320,7 +317,8 @@ def _run_group(g: _Group) -> None:
     _watch(
         g, model, t, y, p, ev, dwell, g.t_limit.copy(), g.descent_solver,
         "descent_rhs_evaluations",
-        ("descent", "no_release", "the release criteria held", "no_release",
+        ("descent", "no_release", lambda j: "release criteria never held before mission.t_end",
+         "no_release",
          batch.EVENT_RELEASE),
     )  # fmt: skip
     idx = _live(g.alive)
@@ -388,7 +386,10 @@ def _run_group(g: _Group) -> None:
     t_level, y_level = _watch(
         g, "flight", t, yf, pf, ev, level_dwell, horizon, g.flight_solver,
         "fall_rhs_evaluations",
-        ("pull_up", "no_level_flight", "level flight was reached", "ground_impact",
+        ("pull_up", "no_level_flight",
+         lambda j: "no level flight within flight.pullup.duration = "
+         f"{g.s[j].flight.pullup.duration:g} s",
+         "ground_impact",
          batch.EVENT_LEVEL),
     )  # fmt: skip
     for j in _live(g.alive):

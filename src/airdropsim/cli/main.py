@@ -63,7 +63,8 @@ def simulate(
         typer.Option(
             "--sample",
             help="rerun Monte Carlo sample K of the scenario's [dispersion] (with --seed): "
-            "its samples.csv row, in DIR/sample.json",
+            "its samples.csv row, in DIR/sample.json (with --mission: of a level_flight "
+            "campaign)",
         ),
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Monte Carlo seed (with --sample)")] = 0,
@@ -86,7 +87,7 @@ def simulate(
     if sample is not None:
         from airdropsim.cli.montecarlo import simulate_sample
 
-        simulate_sample(s, model, sample, seed, out)
+        simulate_sample(s, model, sample, seed, out, mission=mission)
         return
     if mission or s.inflation.external_state:
         from airdropsim.cli.mission import simulate_external, simulate_mission

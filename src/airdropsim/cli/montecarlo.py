@@ -207,13 +207,16 @@ def montecarlo(
         console.print(f"wrote {p}", markup=False)
 
 
-def simulate_sample(scenario, model: str, index: int, seed: int, out: Path) -> None:
-    """``simulate --sample K --seed S``: rerun sample K alone and print its row.
+def simulate_sample(
+    scenario, model: str, index: int, seed: int, out: Path, *, mission: bool = False
+) -> None:
+    """``simulate --sample K --seed S [--mission]``: rerun sample K alone, print its row.
 
     The row (``DIR/sample.json``) is the one of ``samples.csv`` of a batch-engine
-    campaign with the same scenario and seed, to the bit.  The sample's descent is also
-    written as usual (trajectory.csv, summary.json, trajectory.png).  Exits with 1 when
-    the sample failed.
+    campaign with the same scenario and seed (end point ``level_flight`` with
+    ``mission``), to the bit.  The sample's descent (or, with ``mission``, its whole
+    mission, as ``simulate --mission``) is also written as usual.  Exits with 1 when the
+    sample failed.
     """
     from airdropsim.analysis.descent import analyse_descent
     from airdropsim.analysis.montecarlo import sample_scenario
@@ -228,11 +231,16 @@ def simulate_sample(scenario, model: str, index: int, seed: int, out: Path) -> N
         raise InputError("--sample: the scenario has no [dispersion] table to draw from")
     check_spec(scenario)
     note(COMPILE_NOTE)
-    row = run_one(scenario, seed, index, model)
+    end_point = "level_flight" if mission else "folded_fall"
+    row = run_one(scenario, seed, index, model, end_point=end_point)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"sample": write_json(out / "sample.json", row)}
     _, sc, _reason = sample_scenario(scenario, seed, index)
-    if sc is not None:
+    if sc is not None and mission:
+        from airdropsim.cli.mission import simulate_mission
+
+        simulate_mission(sc, model, out)
+    elif sc is not None:
         traj = run_simulation(sc, model)
         paths.update(write_simulation(traj, out, analysis=analyse_descent(traj, sc)))
     console.print(f"sample {index} (seed {seed}, {model}): {row['status']}", markup=False)
@@ -245,10 +253,11 @@ def simulate_sample(scenario, model: str, index: int, seed: int, out: Path) -> N
         "release_z",
         "release_descent_rate",
         "cut_t",
-        "impact_t",
-        "impact_x",
-        "impact_z",
-        "impact_speed",
+        *(
+            ("level_t", "level_x", "level_y", "level_z", "altitude_loss")
+            if mission
+            else ("impact_t", "impact_x", "impact_z", "impact_speed")
+        ),
     ):
         console.print(f"  {key} = {row[key]!r}", markup=False)
     for p in paths.values():

@@ -21,7 +21,8 @@ Dynamics of each phase
 ``line_stretch``
     The pack leaves the tail (at ``inflation.pack_ejection_speed`` rearward) and trails
     as a point mass on its own drag (``inflation.pack_drag_area``) while the lines pay
-    out with no tension; the UAV (with the bearing) is a free body.  Event: the pack is
+    out with no tension; the UAV (with the bearing) is a free body (the compiled
+    line-stretch model ``models/pack.py``).  Event: the pack is
     ``riser_length + canopy_offset_ratio D0`` from the riser joint (the canopy-centre
     distance of the descent model).  At line stretch a plastic snatch along the line
     removes the pack's radial velocity relative to the joint, conserving the momentum

@@ -48,7 +48,11 @@ SAMPLE_COLUMNS: dict[str, tuple[str, str]] = {
     "index": ("-", "sample index k (its draws come from SeedSequence(seed) child k)"),
     "status": ("-", "'ok', or the failure: '<category>: <reason>'"),
     "failure": ("-", "failure category ('' when ok)"),
-    "release_t": ("s", "release time: first output row meeting the release criteria"),
+    "release_t": (
+        "s",
+        "release time: first output row meeting the release criteria (folded_fall), or "
+        "the end of the verified dwell of the mission's release event (level_flight)",
+    ),
     "release_x": ("m", "UAV mass centre at release, along track"),
     "release_y": ("m", "UAV mass centre at release, height above ground"),
     "release_z": ("m", "UAV mass centre at release, cross track"),
