@@ -15,7 +15,11 @@ reference.  Tolerances:
 * from the cut on ``run_mission`` also integrates the drifting canopy in the same
   ``solve_ivp`` system (its output needs it), so the error norm and the steps differ:
   the level-flight point agreed to 0.2 mm (calm) and 7.5 mm (moderate turbulence) at
-  rtol = atol = 1e-6, so 5 cm.
+  rtol = atol = 1e-6, so 5 cm;
+* the pull-up extremes come from the step ends (batch monitors) and from the output
+  rows (``pullup_report``), two samplings of the same curves: the peak load factor
+  agreed to 2e-4 relative, the largest angle of attack to 0.015 deg, the lowest height
+  to 1.5 mm; so 1 %, 0.1 deg and 5 cm.
 """
 
 from __future__ import annotations
@@ -72,6 +76,10 @@ def _compare(a, b):
     )
     assert d <= LEVEL_POINT, d
     assert abs(a["level_t"] - b["level_t"]) <= LEVEL_TIME
+    assert a["pullup_peak_load_factor"] == pytest.approx(b["pullup_peak_load_factor"], rel=0.01)
+    assert abs(a["pullup_max_alpha"] - b["pullup_max_alpha"]) <= 0.1
+    assert abs(a["pullup_min_height"] - b["pullup_min_height"]) <= LEVEL_POINT
+    assert abs(a["altitude_loss"] - b["altitude_loss"]) <= LEVEL_POINT
 
 
 @pytest.mark.parametrize("overrides", [[], TURBULENT], ids=["calm", "turbulent"])
@@ -83,7 +91,9 @@ def test_batch_mission_matches_run_mission(overrides):
     # the end point is the level-flight point; it lies ahead of the cut, lower
     assert (a["end_x"], a["end_z"]) == (a["level_x"], a["level_z"])
     assert a["level_x"] > a["cut_x"] and 0 < a["level_y"] < a["cut_y"]
-    assert a["altitude_loss"] == pytest.approx(a["cut_y"] - a["level_y"])
+    assert a["altitude_loss"] == pytest.approx(a["cut_y"] - a["pullup_min_height"])
+    assert a["pullup_min_height"] <= a["level_y"] + 1e-9
+    assert 1.0 < a["pullup_peak_load_factor"] <= s.flight.pullup.load_factor_limit
     # and it is the first row of run_mission's level-flight phase
     m = run_mission(s)
     lv = m.phase("level_flight")
@@ -155,8 +165,9 @@ def test_line_stretch_event_is_located_where_the_lines_come_taut():
         (["deployment.altitude=60"], "ground_impact"),  # released, crashes in the pull-up
         (["deployment.altitude=25"], "no_release"),  # the ground before the criteria hold
         (["flight.pullup.duration=1.5"], "no_level_flight"),
+        (["flight.pullup.min_height=420"], "pullup_limit"),  # bottoms out near 400 m
     ],
-    ids=["crash-in-pull-up", "ground-before-release", "short-pull-up"],
+    ids=["crash-in-pull-up", "ground-before-release", "short-pull-up", "below-safe-height"],
 )
 def test_failures_agree_between_engines(overrides, category):
     s = reference_scenario(overrides)

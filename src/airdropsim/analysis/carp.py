@@ -168,7 +168,6 @@ def end_point_of(result: MissionResult, end_point: str) -> tuple[int, str]:
     rows = np.flatnonzero(traj["phase"] == PHASE_CODES["level_flight"])
     if len(rows) == 0 or result.outcome != "level_flight":
         why = {
-            "flight_model_unavailable": "no flight model (models/flight.py) to fly after release",
             "ground_impact": "the UAV hits the ground before level flight",
         }.get(result.outcome, f"outcome {result.outcome}")
         raise CarpUnreachable(f"level flight is never reached: {why}")

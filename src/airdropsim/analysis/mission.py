@@ -24,7 +24,13 @@ from airdropsim.physics.inflation import (
 )
 from airdropsim.scenario.schema import Scenario
 
-__all__ = ["MissionAnalysis", "analyse_mission", "inflation_report", "pullup_report"]
+__all__ = [
+    "MissionAnalysis",
+    "analyse_mission",
+    "inflation_report",
+    "pullup_limit_reasons",
+    "pullup_report",
+]
 
 #: The opening force is the largest riser force from line stretch to this many filling
 #: times after it (the peak of a finite-mass opening comes before or near full
@@ -84,6 +90,34 @@ def inflation_report(result: MissionResult) -> dict[str, Any] | None:
     return out
 
 
+def pullup_limit_reasons(
+    max_alpha: float | None,
+    alpha_stall: float | None,
+    peak_load_factor: float | None,
+    load_factor_limit: float,
+    min_height: float,
+    min_safe_height: float,
+) -> list[str]:
+    """The broken pull-up limits (stall, load factor, safe height), one message each.
+
+    Angles in degrees, heights in m.  Shared by :func:`pullup_report` and the mission
+    Monte Carlo samples (``analysis/mission_samples.py``).
+    """
+    reasons = []
+    if max_alpha is not None and alpha_stall is not None and max_alpha > alpha_stall:
+        reasons.append(
+            f"stall: angle of attack {max_alpha:.1f} deg above the lift maximum "
+            f"{alpha_stall:.1f} deg"
+        )
+    if peak_load_factor is not None and peak_load_factor > load_factor_limit:
+        reasons.append(f"load factor {peak_load_factor:.2f} above the limit {load_factor_limit:g}")
+    if min_height < min_safe_height:
+        reasons.append(
+            f"lowest height {min_height:.1f} m below the safe minimum {min_safe_height:g} m"
+        )
+    return reasons
+
+
 def pullup_report(result: MissionResult, scenario: Scenario) -> dict[str, Any] | None:
     """Cut-to-level-flight metrics, or None when the riser was never cut.
 
@@ -107,7 +141,9 @@ def pullup_report(result: MissionResult, scenario: Scenario) -> dict[str, Any] |
     upto = (t >= t_cut) & (t <= t_level_end) & (phase >= PHASE_CODES["wing_deployment"])
     if not np.any(upto):
         upto = t >= t_cut
-    flying = (phase >= PHASE_CODES["wing_deployment"]) & (phase <= PHASE_CODES["level_flight"])
+    # up to verified level flight, as the lowest height (the hold after it is level)
+    flying = upto & (phase >= PHASE_CODES["wing_deployment"])
+    flying &= phase <= PHASE_CODES["level_flight"]
     pu = scenario.flight.pullup
     latched = result.events.get("wings_latched", {}).get("t")
     min_h = float(np.min(traj["y"][upto]))
@@ -120,20 +156,13 @@ def pullup_report(result: MissionResult, scenario: Scenario) -> dict[str, Any] |
     if not reached:
         reasons.append(
             {
-                "flight_model_unavailable": "no flight model (models/flight.py)",
                 "ground_impact": "ground impact before level flight",
                 "no_level_flight": result.events.get("pullup_reason", "no level flight"),
             }.get(result.outcome, f"outcome {result.outcome}")
         )
-    if max_alpha is not None and alpha_stall is not None and max_alpha > alpha_stall:
-        reasons.append(
-            f"stall: angle of attack {max_alpha:.1f} deg above the lift maximum "
-            f"{alpha_stall:.1f} deg"
-        )
-    if peak_n is not None and peak_n > pu.load_factor_limit:
-        reasons.append(f"load factor {peak_n:.2f} above the limit {pu.load_factor_limit:g}")
-    if min_h < pu.min_height:
-        reasons.append(f"lowest height {min_h:.1f} m below the safe minimum {pu.min_height:g} m")
+    reasons += pullup_limit_reasons(
+        max_alpha, alpha_stall, peak_n, pu.load_factor_limit, min_h, pu.min_height
+    )
     return {
         "cut_time": t_cut,
         "cut_height": cut["height"],

@@ -50,6 +50,7 @@ from typing import Any
 
 import numpy as np
 
+from airdropsim.analysis.mission import pullup_limit_reasons, pullup_report
 from airdropsim.analysis.sample_result import empty_result, fail
 from airdropsim.integrate import batch
 from airdropsim.integrate.phases import (
@@ -122,9 +123,18 @@ class _Group:
         pu = scenarios[0].flight.pullup
         self.flight_solver = {"rtol": pu.rtol, "atol": pu.atol, "max_step": pu.max_step}
         self.max_steps = max(1, ig.max_rhs_evaluations // 6)
+        # pull-up extremes over the flight calls (batch.MON_*); alpha after the latch only
+        self.mon = np.empty((self.n, batch.MONITOR_SIZE))
+        self.mon[:, [batch.MON_MIN_HEIGHT, batch.MON_MIN_LOAD]] = np.inf
+        self.mon[:, [batch.MON_MAX_LOAD, batch.MON_MAX_ALPHA]] = -np.inf
 
-    def stage(self, model, idx, y0, params, t0, t_end, solver, counter, **kw):
-        """One compiled call for samples ``idx``; adds the evaluations to ``counter``."""
+    def stage(self, model, idx, y0, params, t0, t_end, solver, counter, latched=True, **kw):
+        """One compiled call for samples ``idx``; adds the evaluations to ``counter``.
+
+        Flight calls also fold their monitors into :attr:`mon` (the angle of attack
+        only once the wings are ``latched``, as ``analysis.mission.pullup_report``).
+        """
+        flying = model == "flight"
         r = batch.integrate_batch(
             model,
             y0,
@@ -135,11 +145,23 @@ class _Group:
             turbulence=self.turb_arg,
             max_steps=self.max_steps,
             threads=self.threads,
+            monitor=flying,
             **solver,
             **kw,
         )
         for a, j in enumerate(idx):
             self.res[j][counter] += int(r.nfev[a])
+        if flying:
+            m, new = self.mon[idx], r.monitors
+            for k in (batch.MON_MIN_HEIGHT, batch.MON_MIN_LOAD):
+                m[:, k] = np.minimum(m[:, k], new[:, k])
+            m[:, batch.MON_MAX_LOAD] = np.maximum(
+                m[:, batch.MON_MAX_LOAD], new[:, batch.MON_MAX_LOAD]
+            )
+            if latched:
+                k = batch.MON_MAX_ALPHA
+                m[:, k] = np.maximum(m[:, k], new[:, k])
+            self.mon[idx] = m
         return r
 
     def numerical(self, j, phase, status, t):
@@ -374,7 +396,7 @@ def _run_group(g: _Group) -> None:
     if idx.size:
         r = g.stage(
             "flight", idx, yf[idx], pf[idx], t[idx], t_latch[idx], g.flight_solver,
-            "fall_rhs_evaluations",
+            "fall_rhs_evaluations", latched=False,
         )  # fmt: skip
         for a, j in enumerate(idx):
             st = int(r.status[a])
@@ -394,6 +416,26 @@ def _run_group(g: _Group) -> None:
     )  # fmt: skip
     for j in _live(g.alive):
         _level(g.res[j], t_level[j], y_level[j], pf[j], g.w[j], g.turb)
+        _pullup_verdict(g.res[j], g.mon[j], g.s[j], phases[j].alpha_stall)
+
+
+def _pullup_verdict(res, mon, s, alpha_stall) -> None:
+    """The pull-up limits of ``analysis.mission.pullup_report`` from the monitors."""
+    pu = s.flight.pullup
+    res["pullup_min_height"] = float(mon[batch.MON_MIN_HEIGHT])
+    res["pullup_peak_load_factor"] = float(mon[batch.MON_MAX_LOAD])
+    res["pullup_max_alpha"] = float(np.degrees(mon[batch.MON_MAX_ALPHA]))
+    res["altitude_loss"] = float(res["cut_y"] - res["pullup_min_height"])
+    reasons = pullup_limit_reasons(
+        res["pullup_max_alpha"],
+        alpha_stall,
+        res["pullup_peak_load_factor"],
+        pu.load_factor_limit,
+        res["pullup_min_height"],
+        pu.min_height,
+    )
+    if reasons:
+        fail(res, "pullup_limit", "; ".join(reasons))
 
 
 def _level(res, t_level, y_level, pf, wp, turb) -> None:
@@ -404,7 +446,6 @@ def _level(res, t_level, y_level, pf, wp, turb) -> None:
     res["level_y"] = float(y_level[f.F_R + 1])
     res["level_z"] = float(y_level[f.F_R + 2])
     res["level_airspeed"] = float(d["airspeed"][0])
-    res["altitude_loss"] = float(res["cut_y"] - res["level_y"])
     res["end_t"], res["end_x"], res["end_z"] = res["level_t"], res["level_x"], res["level_z"]
 
 
@@ -462,8 +503,14 @@ def run_mission_sample(s: Scenario, model: str = "multibody") -> dict[str, Any]:
             float(st["z"]),
         )
         res["level_airspeed"] = float(st["airspeed"])
-        res["altitude_loss"] = float(res["cut_y"] - res["level_y"])
         res["end_t"], res["end_x"], res["end_z"] = res["level_t"], res["level_x"], res["level_z"]
+        rep = pullup_report(m, s)
+        res["pullup_min_height"] = float(rep["min_height"])
+        res["pullup_peak_load_factor"] = float(rep["peak_load_factor"])
+        res["pullup_max_alpha"] = float(rep["max_alpha"])
+        res["altitude_loss"] = float(rep["altitude_loss"])
+        if not rep["success"]:
+            fail(res, "pullup_limit", "; ".join(rep["reasons"]))
         return res
     if m.outcome == "ground_impact":
         phase = ev["ground_impact"]["phase"]

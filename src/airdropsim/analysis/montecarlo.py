@@ -164,6 +164,8 @@ FAILURES = {
     "no_impact": "the fall did not reach the ground within integrator.t_end",
     "ground_impact": "mission: the ground before level flight (ejection to pull-up)",
     "no_level_flight": "mission: no level flight within flight.pullup.duration of the cut",
+    "pullup_limit": "mission: level flight reached, but a stall, a load factor above "
+    "flight.pullup.load_factor_limit or a height below flight.pullup.min_height on the way",
     "error": "an unexpected exception in the pipeline (a bug: please report it)",
 }
 

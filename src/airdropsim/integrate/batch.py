@@ -170,6 +170,13 @@ WATCH_SIZE = 7
 #: every watch threshold is tightened by this (deg, m/s): the watch never fires early
 WATCH_MARGIN = 1e-9
 
+# --- flight monitors (one row per sample, ``monitor=True``, flight model only) --------
+MON_MIN_HEIGHT = 0  # lowest UAV height, m
+MON_MAX_LOAD = 1  # largest load factor along the body top axis, -
+MON_MIN_LOAD = 2  # smallest load factor, -
+MON_MAX_ALPHA = 3  # largest angle of attack, rad
+MONITOR_SIZE = 4
+
 #: A state magnitude above this is a blow-up (as ``solve.RUNAWAY_SPEED * 1e3``).
 BLOWUP = 2.0e6
 
@@ -345,6 +352,36 @@ def event_value(event_id, model_id, t, y, p, wp, tt0, tdt, table, ev, dcm):
     gamma = math.degrees(math.asin(sin_gamma))
     q = math.degrees(y[flight.F_W + 2])
     return min(ev[0] - abs(gamma), ev[1] - abs(q), t - ev[2])
+
+
+@numba.njit(cache=True, nogil=True)
+def _monitor(t, y, dydt, p, wp, tt0, tdt, table, mon, dcm):
+    """Update the flight monitors with the state ``y`` and its derivative ``dydt``.
+
+    Load factor ``n = (a - g) . b_y / g`` of the mass centre (``a = dv/dt + w x v`` in
+    body axes), the aerodynamic and thrust force along the top axis over the weight, as
+    ``models/flight.py``'s ``load_factor`` diagnostic; angle of attack ``atan2(-v_y,
+    v_x)`` of the air-relative body velocity, as ``physics.uav_flight.air_angles``.
+    """
+    fq = flight.F_Q
+    fv = flight.F_V
+    fw = flight.F_W
+    quat_to_dcm(y[fq : fq + 4], dcm)
+    h = y[flight.F_HEIGHT]
+    g = p[flight.FP_GRAVITY]
+    vx = y[fv]
+    vy = y[fv + 1]
+    vz = y[fv + 2]
+    a_y = dydt[fv + 1] + y[fw + 2] * vx - y[fw] * vz
+    n = (a_y + g * dcm[1, 1]) / g
+    wind = wind_at(t, h, wp, tt0, tdt, table)
+    rx = vx - (dcm[0, 0] * wind[0] + dcm[1, 0] * wind[1] + dcm[2, 0] * wind[2])
+    ry = vy - (dcm[0, 1] * wind[0] + dcm[1, 1] * wind[1] + dcm[2, 1] * wind[2])
+    alpha = math.atan2(-ry, rx)
+    mon[MON_MIN_HEIGHT] = min(mon[MON_MIN_HEIGHT], h)
+    mon[MON_MAX_LOAD] = max(mon[MON_MAX_LOAD], n)
+    mon[MON_MIN_LOAD] = min(mon[MON_MIN_LOAD], n)
+    mon[MON_MAX_ALPHA] = max(mon[MON_MAX_ALPHA], alpha)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -542,6 +579,7 @@ def _integrate_one(
     ev,
     row_start,
     row_stop,
+    mon,
 ):
     """Integrate one sample; fill ``y_final`` and the rows of ``y_grid`` it reaches.
 
@@ -549,9 +587,11 @@ def _integrate_one(
     ``event_id``/``event_dir``/``ev`` the stop event, its direction and parameters.
     The sample's output rows are ``row_start .. row_stop - 1`` of the grid.  Returns
     ``(t_final, status, nfev, n_steps, n_rejected, n_grid)`` where ``n_grid`` is the
-    index past the last output row filled.
+    index past the last output row filled.  A non-empty ``mon`` (``MONITOR_SIZE``) is
+    updated by the flight monitors at the start, every accepted step end and the stop.
     """
     n = y0.shape[0]
+    monitor_on = mon.shape[0] >= MONITOR_SIZE and model_id == FLIGHT
     n_out = row_stop
     k = np.empty((7, n))
     y = y0.copy()
@@ -593,6 +633,8 @@ def _integrate_one(
     nfev += 1
     if not (_all_finite_below(y, blowup) and _all_finite_below(k1, np.inf)):
         return t, STATUS_FAILED, nfev, n_steps, n_rejected, i_grid
+    if monitor_on:
+        _monitor(t, y, k1, p, wp, tt0, tdt, table, mon, dcm)
     h_abs = _initial_step(
         model_id, t, y, k1, p, wp, tt0, tdt, table, t_end, max_step, rtol, atol, work
     )
@@ -733,7 +775,13 @@ def _integrate_one(
         if stopped:
             _dense_eval(y, r, (t_stop - t) / h, y_final)
             code = STATUS_GROUND if ground else STATUS_EVENT
+            if monitor_on:  # the stop point inside the step (one more evaluation)
+                _rhs(model_id, t_stop, y_final, p, wp, tt0, tdt, table, ytmp)
+                nfev += 1
+                _monitor(t_stop, y_final, ytmp, p, wp, tt0, tdt, table, mon, dcm)
             return t_stop, code, nfev, n_steps, n_rejected, i_grid
+        if monitor_on:
+            _monitor(t_new, y_new, k7, p, wp, tt0, tdt, table, mon, dcm)
 
         t = t_new
         g_old = g_new
@@ -774,6 +822,7 @@ def _run_sample(
     evs,
     row_starts,
     row_stops,
+    monitors,
 ):
     """Sample ``j`` of a batch, on private copies of its inputs."""
     res = _integrate_one(
@@ -800,6 +849,7 @@ def _run_sample(
         evs[j],
         row_starts[j],
         row_stops[j],
+        monitors[j],
     )
     t_final[j] = res[0]
     status[j] = res[1]
@@ -840,6 +890,7 @@ def _integrate_parallel(
     evs,
     row_starts,
     row_stops,
+    monitors,
 ):
     for j in numba.prange(y0s.shape[0]):
         _run_sample(
@@ -873,6 +924,7 @@ def _integrate_parallel(
             evs,
             row_starts,
             row_stops,
+            monitors,
         )
 
 
@@ -907,6 +959,7 @@ def _integrate_serial(
     evs,
     row_starts,
     row_stops,
+    monitors,
 ):
     for j in range(y0s.shape[0]):
         _run_sample(
@@ -940,6 +993,7 @@ def _integrate_serial(
             evs,
             row_starts,
             row_stops,
+            monitors,
         )
 
 
@@ -968,6 +1022,7 @@ class BatchResult:
     n_out: np.ndarray  # (n,) index past the last grid row filled
     wall_time: float  # s, the compiled call only
     row_start: np.ndarray | None = None  # (n,) first grid row of each sample
+    monitors: np.ndarray | None = None  # (n, MONITOR_SIZE) flight monitors, or (n, 0)
 
     def rows(self, j: int) -> tuple[np.ndarray, np.ndarray]:
         """``(t, y)`` of the output rows sample ``j`` filled."""
@@ -1041,6 +1096,7 @@ def integrate_batch(
     event: int = EVENT_NONE,
     event_direction: int = 1,
     event_params: np.ndarray | None = None,
+    monitor: bool = False,
 ) -> BatchResult:
     """Integrate ``n`` independent samples of one model from ``t0`` to ground or ``t_end``.
 
@@ -1088,6 +1144,11 @@ def integrate_batch(
         and its parameters, (n, ``EVENT_SIZE``) or shared (``EVENT_SIZE``,).  It is
         checked at the step ends and located by Brent's method on the dense output,
         as ground contact; a sample it stops has status ``STATUS_EVENT``.
+    monitor
+        Flight model only: track the lowest height, the extreme load factors and the
+        largest angle of attack over the start, every accepted step end and the stop
+        (:attr:`BatchResult.monitors`, columns ``MON_*``).  Step ends sample the
+        trajectory at the step size; a peak between two steps is missed.
 
     The first call in a fresh environment compiles the integrator (tens of seconds; then
     cached on disk by numba).  Samples never interact: sample ``j`` gives the same bits
@@ -1147,6 +1208,14 @@ def integrate_batch(
         evs = np.zeros((n, EVENT_SIZE))
     else:
         evs = _per_sample(event_params, n, EVENT_SIZE, "event_params")
+    if monitor and model_name != "flight":
+        raise ValueError("the monitors are the flight model's")
+    if monitor:
+        monitors = np.empty((n, MONITOR_SIZE))
+        monitors[:, [MON_MIN_HEIGHT, MON_MIN_LOAD]] = np.inf
+        monitors[:, [MON_MAX_LOAD, MON_MAX_ALPHA]] = -np.inf
+    else:
+        monitors = np.empty((n, 0))
     shape = (n, t_grid.shape[0], state_size)
     y_grid = np.full(shape, np.nan) if fill_nan else np.empty(shape)
     t_final = np.empty(n)
@@ -1197,6 +1266,7 @@ def integrate_batch(
                 evs,
                 row_starts,
                 row_stops,
+                monitors,
             )
         wall = time.perf_counter() - start
     finally:
@@ -1214,6 +1284,7 @@ def integrate_batch(
         n_grid,
         wall,
         row_starts,
+        monitors,
     )
 
 
