@@ -8,7 +8,13 @@ wall time after a warm-up (numba compilation excluded), split into the integrati
 evaluations and the outcome.  The descent-only ``simulate`` of the same scenario is
 printed for comparison.
 
-    python benchmarks/mission.py [--repeat N] [--model multibody|rigid|pointmass]
+Both engines of ``run_mission`` are timed: ``batch`` (the default, compiled RK45) and
+``scipy`` (``solve_ivp``).  Then, with ``--seeds K`` (default 20), the same turbulent
+mission for K turbulence seeds: the median and the worst wall time of each engine (the
+mission's length varies with the seed), and of one Monte Carlo mission sample
+(``analysis/mission_samples.py``, no output rows).
+
+    python benchmarks/mission.py [--repeat N] [--seeds K] [--model multibody|rigid|pointmass]
 """
 
 from __future__ import annotations
@@ -47,6 +53,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7)
     parser.add_argument("--model", default="multibody")
+    parser.add_argument("--seeds", type=int, default=20)
     args = parser.parse_args()
     print(f"mission on the reference vehicle, model {args.model}, repeat {args.repeat}")
     print(
@@ -55,11 +62,14 @@ def main() -> None:
     )
     for name, overrides in CASES.items():
         s = reference_scenario(overrides)
-        med, res = _median(lambda s=s: run_mission(s, args.model), args.repeat)
-        print(
-            f"{name:>34} {'mission':>14} {med:11.3f} {res.rhs_evaluations:10d} "
-            f"{res.outcome:>16} {res.trajectory['t'][-1]:9.2f}"
-        )
+        for engine in ("batch", "scipy"):
+            med, res = _median(
+                lambda s=s, e=engine: run_mission(s, args.model, engine=e), args.repeat
+            )
+            print(
+                f"{name:>34} {'mission ' + engine:>14} {med:11.3f} {res.rhs_evaluations:10d} "
+                f"{res.outcome:>16} {res.trajectory['t'][-1]:9.2f}"
+            )
         med_t, _ = _median(lambda s=s: turbulence_table(s, s.mission.t_end), args.repeat)
         print(f"{name:>34} {'(turb. table)':>14} {med_t:11.4f}")
         med_d, traj = _median(lambda s=s: simulate(s, args.model), args.repeat)
@@ -68,6 +78,45 @@ def main() -> None:
             f"{traj.summary['rhs_evaluations']:10d} {traj.summary['stop']:>16} "
             f"{traj['t'][-1]:9.2f}"
         )
+    if args.seeds > 0:
+        _seeds(args)
+
+
+def _seeds(args) -> None:
+    from airdropsim.analysis.mission_samples import run_missions_batch
+
+    overrides = CASES["wind 5 m/s + moderate turbulence"][:-1]
+    walls = {"batch": [], "scipy": [], "sample": []}
+    lengths, outcomes = [], []
+    for seed in range(args.seeds):
+        s = reference_scenario([*overrides, f"wind.turbulence_seed={seed}"])
+        for engine in ("batch", "scipy"):
+            med, res = _median(lambda s=s, e=engine: run_mission(s, args.model, engine=e), 1)
+            walls[engine].append(med)
+        lengths.append(res.trajectory["t"][-1])
+        outcomes.append(res.outcome)
+        med_b, _ = _median(lambda s=s: run_missions_batch([s], args.model, 1), 1)
+        walls["sample"].append(med_b)
+    print(
+        f"{args.seeds} turbulence seeds (missions of {min(lengths):.0f}-{max(lengths):.0f} s, "
+        f"{outcomes.count('level_flight')} reached level flight):"
+    )
+    for key, what in (
+        ("batch", "run_mission, compiled engine (the default)"),
+        ("scipy", "run_mission, solve_ivp engine"),
+        ("sample", "Monte Carlo mission sample (no output rows)"),
+    ):
+        w = walls[key]
+        k = max(range(args.seeds), key=lambda i: w[i])
+        print(
+            f"  {what:>44}: median {statistics.median(w):.3f} s, worst {w[k]:.3f} s "
+            f"(seed {k}, {lengths[k]:.1f}-s mission)"
+        )
+    worst = max(walls["batch"])
+    print(
+        f"target : whole mission with turbulence <= 0.5 s (default engine) -> "
+        f"{'met' if worst <= 0.5 else 'NOT met'} (worst of {args.seeds}: {worst:.3f} s)"
+    )
 
 
 if __name__ == "__main__":

@@ -29,6 +29,11 @@ CLI = [sys.executable, "-m", "airdropsim.cli.main"]
         (["simulate", "--mission", "--set", 'wind.turbulence="extreme"'], "wind.turbulence"),
         (["simulate", "--set", 'inflation.external_state="nope.json"'], "not found"),
         (["stability", "--height", "-5"], "--height"),
+        (["simulate", "--mission", "--engine", "warp"], "--engine"),
+        (
+            ["simulate", "--mission", "--engine", "batch", "--set", 'integrator.method="Radau"'],
+            "RK45 only",
+        ),
     ],
 )
 def test_bad_input_exits_2_with_one_line(tmp_path, args, fragment):
@@ -76,3 +81,12 @@ def test_stability_writes_the_modes(tmp_path):
     assert "pendulum" in names and data["stable"] is True
     pend = data["modes"][names.index("pendulum")]
     assert 0.5 < pend["period_s"] < 1.0 and 0.05 < pend["damping_ratio"] < 0.5
+
+
+def test_simulate_mission_scipy_engine(tmp_path):
+    res = CliRunner().invoke(
+        app, ["simulate", "--mission", "--engine", "scipy", "--out", str(tmp_path)]
+    )
+    assert res.exit_code == 0, res.output
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["engine"] == "scipy" and summary["outcome"] == "level_flight"

@@ -95,7 +95,7 @@ def test_batch_mission_matches_run_mission(overrides):
     assert a["pullup_min_height"] <= a["level_y"] + 1e-9
     assert 1.0 < a["pullup_peak_load_factor"] <= s.flight.pullup.load_factor_limit
     # and it is the first row of run_mission's level-flight phase
-    m = run_mission(s)
+    m = run_mission(s, engine="scipy")
     lv = m.phase("level_flight")
     assert abs(lv.start["x"] - b["level_x"]) < 1e-12 and m.outcome == "level_flight"
 

@@ -143,3 +143,36 @@ def test_mission_with_turbulence_and_gust_completes():
     np.testing.assert_array_equal(a.trajectory["x"], b.trajectory["x"])  # seeded
     assert a.outcome in ("level_flight", "no_level_flight", GROUND_IMPACT)
     assert a.phase_names()[:4] == list(PHASES[:4])
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [[], ["wind.speed=5", "wind.from_heading=0", 'wind.turbulence="moderate"']],
+    ids=["calm", "turbulent"],
+)
+def test_compiled_and_scipy_engines_fly_the_same_mission(overrides):
+    """The compiled RK45 (default) and solve_ivp take the same steps; the events are
+    located on different fourth-order dense outputs (scipy's RK45 interpolant vs the
+    dopri5 extension), so phase times agree to 1e-3 s and positions to 5 cm (seen: 6e-6 s
+    and 0.6 mm on a 54-s turbulent mission); every row count and column is shared."""
+    s = reference_scenario(overrides)
+    a = run_mission(s, engine="batch")
+    b = run_mission(s, engine="scipy")
+    assert a.trajectory.summary["engine"] == "batch" and b.trajectory.summary["engine"] == "scipy"
+    assert a.outcome == b.outcome and a.phase_names() == b.phase_names()
+    for pa, pb in zip(a.phases, b.phases, strict=True):
+        assert abs(pa.t_start - pb.t_start) <= 1e-3, pa.name
+        assert abs(pa.end["y"] - pb.end["y"]) <= 0.05, pa.name
+    ta, tb = a.trajectory, b.trajectory
+    assert len(ta) == len(tb)
+    for col in ("x", "y", "z", "chute_x", "chute_y", "chute_z"):
+        assert np.all(np.isfinite(ta[col])), col
+        assert abs(ta[col][-1] - tb[col][-1]) <= 0.05, col
+    assert run_mission(s).trajectory.summary["engine"] == "batch"  # auto: both RK45
+
+
+def test_the_scipy_engine_serves_other_methods():
+    s = reference_scenario(['integrator.method="DOP853"'])
+    assert run_mission(s).trajectory.summary["engine"] == "scipy"
+    with pytest.raises(ValueError, match="RK45 only"):
+        run_mission(s, engine="batch")

@@ -24,7 +24,7 @@ Two engines, as for the descent campaigns:
     watching.  No output rows are kept: the sample's numbers are the states at the
     events.
 ``scipy`` (:func:`run_mission_sample`)
-    ``phases.run_mission`` itself (``solve_ivp``), the reference.
+    ``phases.run_mission(engine="scipy")`` itself (``solve_ivp``), the reference.
 
 The two take the same phases and events; their steps differ only where ``run_mission``
 splits a phase into segments for its output rows (``solve_ivp`` steps restart there),
@@ -472,7 +472,9 @@ def run_mission_sample(s: Scenario, model: str = "multibody") -> dict[str, Any]:
     """One mission sample with ``phases.run_mission`` (``solve_ivp``), the reference."""
     res = empty_result()
     try:
-        m = run_mission(s, model, turbulence=mission_turbulence(s) or no_turbulence())
+        m = run_mission(
+            s, model, turbulence=mission_turbulence(s) or no_turbulence(), engine="scipy"
+        )
     except SimulationError as err:
         fail(res, "numerical", str(err))
         return res

@@ -76,6 +76,14 @@ def simulate(
             "wing deployment, pull-up, level flight (trajectory.csv gets a phase column)",
         ),
     ] = False,
+    engine: Annotated[
+        str,
+        typer.Option(
+            "--engine",
+            help="integrator of --mission: auto (the compiled RK45 when integrator.method "
+            "and flight.pullup.method are RK45), batch, or scipy (solve_ivp, the reference)",
+        ),
+    ] = "auto",
 ) -> None:
     """Simulate the descent and write trajectory.csv, summary.json and trajectory.png.
 
@@ -92,7 +100,10 @@ def simulate(
     if mission or s.inflation.external_state:
         from airdropsim.cli.mission import simulate_external, simulate_mission
 
-        (simulate_mission if mission else simulate_external)(s, model, out)
+        if mission:
+            simulate_mission(s, model, out, engine=engine)
+        else:
+            simulate_external(s, model, out)
         return
     note(COMPILE_NOTE)
     traj = run_simulation(s, model)

@@ -38,7 +38,7 @@ from airdropsim.cli.common import (
     note,
     scenario_from,
 )
-from airdropsim.integrate.phases import descent_from_inflated_state, run_mission
+from airdropsim.integrate.phases import descent_from_inflated_state, resolve_engine, run_mission
 from airdropsim.models.system import get_model
 from airdropsim.report.kml import write_carp_kml
 from airdropsim.report.mission_plot import write_mission
@@ -49,12 +49,16 @@ from airdropsim.scenario.schema import Scenario
 __all__ = ["carp", "simulate_external", "simulate_mission", "stability"]
 
 
-def simulate_mission(s: Scenario, model: str, out: Path) -> None:
+def simulate_mission(s: Scenario, model: str, out: Path, engine: str = "auto") -> None:
     """``simulate --mission``: run the phases, write the files, print the phase table."""
     if s.inflation.external_state:
         load_inflated_state(s.inflation.external_state)  # bad file: one line, before the run
+    try:
+        engine = resolve_engine(s, engine)
+    except ValueError as err:
+        raise InputError(str(err)) from None
     note(COMPILE_NOTE)
-    result = run_mission(s, model)
+    result = run_mission(s, model, engine=engine)
     analysis = analyse_mission(result, s).to_dict()
     paths = write_mission(result.trajectory, out, analysis)
     table = Table(title=f"mission ({model}): outcome {result.outcome}")

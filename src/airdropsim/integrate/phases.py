@@ -5,11 +5,19 @@ Phases, in order (MODEL.md section 5)::
     ejection -> line_stretch -> inflation -> descent -> release
              -> wing_deployment -> pull_up -> level_flight        (ground_impact: failure)
 
-Every phase is one or more ``scipy.integrate.solve_ivp`` segments with its own
-right-hand side; a phase ends at a terminal event (or at the end of its time span)
-and the next phase starts from the mapped state.  Nothing inside the solver is
-patched.  The ground-contact event (UAV mass centre falling through y = 0) is armed in
-every phase.
+Every phase is one or more integrator segments with its own right-hand side; a phase
+ends at a terminal event (or at the end of its time span) and the next phase starts
+from the mapped state.  Nothing inside a solver is patched.  The ground-contact event
+(UAV mass centre falling through y = 0) is armed in every phase.
+
+Two engines integrate the segments (``run_mission(engine=...)``): ``scipy``
+(``scipy.integrate.solve_ivp``, any method; the reference) and ``batch``, the compiled
+Dormand-Prince RK45 of ``integrate/batch.py`` with the same compiled event functions
+(``batch.event_value``); ``auto`` (the default) takes ``batch`` when
+``integrator.method`` and ``flight.pullup.method`` are RK45.  Both take the same RK45
+steps; each locates the events on its own fourth-order dense output.  With ``batch``
+the drifting canopy after the cut is integrated once, after the UAV's flight, on the
+flight segments' row times (it does not act on the UAV).
 
 Dynamics of each phase
 ----------------------
@@ -73,10 +81,18 @@ from scipy.integrate import solve_ivp
 
 from airdropsim.integrate.batch import (
     EVENT_LEVEL,
+    EVENT_LINE_STRETCH,
     EVENT_RELEASE,
+    EVENT_SIZE,
     FLIGHT,
     MODEL_IDS,
+    MODEL_SIZES,
+    STATUS_EVENT,
+    STATUS_FAILED,
+    STATUS_GROUND,
+    STATUS_MAX_STEPS,
     event_value,
+    integrate_batch,
     level_event_params,
     release_event_params,
 )
@@ -112,6 +128,7 @@ __all__ = [
     "Handoff",
     "MISSION_COLUMNS",
     "PHASES",
+    "ENGINES",
     "PHASE_CODES",
     "MissionResult",
     "PhaseRecord",
@@ -123,6 +140,7 @@ __all__ = [
     "line_stretch_handoff",
     "line_stretch_state",
     "multibody_state",
+    "resolve_engine",
     "run_mission",
     "uav_at_cut",
 ]
@@ -560,10 +578,44 @@ class _Budget:
         self.calls = 0
 
 
+#: Model of the compiled integrator for a segment's (kind, extra).
+_COMPILED_MODEL = {
+    ("free", None): "rigid",
+    ("free", "pack"): "pack",
+    ("flight", "canopy"): "flight",
+}
+
+#: Integrators of the mission (``run_mission(engine=...)``).
+ENGINES = ("auto", "batch", "scipy")
+
+
+def resolve_engine(scenario: Scenario, engine: str = "auto") -> str:
+    """``"batch"`` or ``"scipy"``: ``auto`` is the compiled engine when both solver
+    methods (``integrator.method``, ``flight.pullup.method``) are RK45.
+
+    Raises
+    ------
+    ValueError
+        For an unknown engine, or ``batch`` with a method other than RK45.
+    """
+    if engine not in ENGINES:
+        raise ValueError(f"--engine: unknown engine {engine!r}; choose {', '.join(ENGINES)}")
+    rk45 = scenario.integrator.method == "RK45" and scenario.flight.pullup.method == "RK45"
+    if engine == "batch" and not rk45:
+        raise ValueError(
+            "--engine batch: the compiled integrator is RK45 only (integrator.method "
+            f"{scenario.integrator.method}, flight.pullup.method "
+            f"{scenario.flight.pullup.method}); use --engine scipy"
+        )
+    if engine == "auto":
+        return "batch" if rk45 else "scipy"
+    return engine
+
+
 class _Machine:
     """Runs the phases; collects segments."""
 
-    def __init__(self, scenario: Scenario, model: str, turbulence):
+    def __init__(self, scenario: Scenario, model: str, turbulence, engine: str = "scipy"):
         get_model(model)
         self.s = scenario
         self.model = model
@@ -583,6 +635,7 @@ class _Machine:
         self.p_uav = uav_only_params(self.p)
         self.p_stowed = free_uav_params(self.p, pack_mass=self.p[L.P_M_CHUTE])
         self.p_debris = _canopy_debris_params(self.p)
+        self.engine = engine
 
     # -- right-hand sides ------------------------------------------------------
     def fun(self, kind: str, extra: str | None, p: np.ndarray, flight=None) -> Callable:
@@ -642,8 +695,13 @@ class _Machine:
 
         Rows at the multiples of ``output_dt`` (default ``integrator.output_dt``).
         Returns ``(reason, t, y)``: reason is the event name, ``"ground"`` or
-        ``"t_stop"``.
+        ``"t_stop"``.  With the compiled engine (``self.engine == "batch"``) the segment
+        is one call of ``batch.integrate_batch`` instead of ``solve_ivp``.
         """
+        if self.engine == "batch":
+            return self._run_compiled(
+                phase, kind, extra, p, t0, y0, t_stop, events, flight, output_dt, solver
+            )
         fun = self.fun(kind, extra, p, flight)
         height = self.height_function(kind, p, flight)
 
@@ -710,6 +768,118 @@ class _Machine:
         self.segments.append(_Segment(phase, kind, extra, p, np.array(ts), y_arr, flight))
         return reason, t_end, np.array(y_end, dtype=float)
 
+    def grid(self, t0: float, t_stop: float, output_dt: float | None) -> np.ndarray:
+        """Output times strictly inside ``(t0, t_stop)``: multiples of ``output_dt``."""
+        dt = self.ig.output_dt if output_dt is None else output_dt
+        k0 = math.floor(t0 / dt + 1e-9) + 1
+        k1 = math.ceil(t_stop / dt - 1e-9) - 1
+        grid = dt * np.arange(k0, k1 + 1) if k1 >= k0 else np.empty(0)
+        return grid[(grid > t0 + 1e-12) & (grid < t_stop - 1e-12)]
+
+    def _run_compiled(
+        self, phase, kind, extra, p, t0, y0, t_stop, events, flight, output_dt, solver
+    ) -> tuple[str, float, np.ndarray]:
+        """:meth:`run` with the compiled integrator (the same events; RK45)."""
+        if len(events) > 1:  # pragma: no cover - every phase has at most one stop event
+            raise ValueError("the compiled engine takes one stop event per segment")
+        name = _COMPILED_MODEL.get((kind, extra), kind)
+        size = MODEL_SIZES[name][0]
+        y0 = np.array(y0, dtype=float)
+        t_stop = min(t_stop, self.t_limit)
+        reason, t_end, y_end = "t_stop", t_stop, y0.copy()
+        ts, ys = [t0], [y0.copy()]
+        if t_stop > t0:
+            opts = {"rtol": self.ig.rtol, "atol": self.ig.atol, "max_step": self.ig.max_step}
+            opts.update({k: v for k, v in (solver or {}).items() if k != "method"})
+            kw: dict[str, Any] = {}
+            if events:
+                event_id, ev = events[0][1].batch_event
+                kw = {"event": event_id, "event_direction": events[0][2], "event_params": ev}
+            grid = self.grid(t0, t_stop, output_dt)
+            left = max(1, (self.budget.limit - self.budget.calls) // 6)
+            r = integrate_batch(
+                name,
+                y0[None, :size],
+                flight.p if name == "flight" else p,
+                self.wp,
+                t0,
+                t_stop,
+                turbulence=self.turb,
+                t_grid=grid if grid.size else None,
+                max_steps=left,
+                threads=1,
+                **opts,
+                **kw,
+            )
+            self.nfev += int(r.nfev[0])
+            self.budget.calls += int(r.nfev[0])
+            status = int(r.status[0])
+            if status == STATUS_MAX_STEPS:
+                raise SimulationError(
+                    f"step limit: {self.budget.limit} right-hand-side evaluations spent by "
+                    f"t = {r.t_final[0]:.4g} s (raise integrator.max_rhs_evaluations)"
+                )
+            if status == STATUS_FAILED:
+                raise SimulationError(
+                    f"integration failed in phase {phase} at t = {r.t_final[0]:.4g} s "
+                    "(step-size underflow, non-finite state or blow-up)"
+                )
+            t_end = float(r.t_final[0])
+            reason = {STATUS_GROUND: "ground", STATUS_EVENT: events[0][0] if events else ""}.get(
+                status, "t_stop"
+            )
+            t_rows, y_rows = r.rows(0) if grid.size else (np.empty(0), np.empty((0, size)))
+            keep = t_rows < t_end
+            y_end = y0.copy()
+            y_end[:size] = r.y_final[0]
+            if size < len(y0):  # the drifting canopy: filled after the mission
+                y_end[size:] = np.nan
+            for t_i, y_i in zip(t_rows[keep], y_rows[keep], strict=True):
+                row = np.full(len(y0), np.nan)
+                row[:size] = y_i
+                ts.append(float(t_i))
+                ys.append(row)
+        ts.append(t_end)
+        ys.append(np.array(y_end, dtype=float))
+        y_arr = np.array(ys)
+        self.segments.append(_Segment(phase, kind, extra, p, np.array(ts), y_arr, flight))
+        return reason, t_end, np.array(y_end, dtype=float)
+
+    def fill_debris(self) -> None:
+        """The released canopy's rows of the flight segments (compiled engine).
+
+        One point-mass run from the cut through every flight-segment time (an explicit
+        output grid), held where it lands, as the ``solve_ivp`` engine's extra states.
+        """
+        segs = [sg for sg in self.segments if sg.kind == "flight" and sg.extra == "canopy"]
+        if not segs:
+            return
+        n = segs[0].flight.size
+        t_all = np.unique(np.concatenate([sg.t for sg in segs]))
+        y0 = segs[0].y[0, n:]
+        r = integrate_batch(
+            "pointmass",
+            y0[None, :],
+            self.p_debris,
+            self.wp,
+            float(t_all[0]),
+            float(t_all[-1]) if t_all[-1] > t_all[0] else float(t_all[0]) + 1e-9,
+            rtol=self.ig.rtol,
+            atol=self.ig.atol,
+            max_step=self.ig.max_step,
+            turbulence=self.turb,
+            t_grid=t_all,
+            threads=1,
+        )
+        t_rows, y_rows = r.rows(0)
+        rows = np.empty((len(t_all), y0.shape[0]))
+        k = len(t_rows)
+        rows[:k] = y_rows
+        rows[k:] = r.y_final[0]  # landed: held (the solve_ivp engine stops its derivative)
+        rows[k:, L.M_V : L.M_V + 3] = 0.0
+        for sg in segs:
+            sg.y[:, n:] = rows[np.searchsorted(t_all, sg.t)]
+
     def height_function(self, kind: str, p: np.ndarray, flight=None) -> Callable:
         if kind == "multibody":
             return lambda y: y[L.S_R_UAV + 1]
@@ -741,6 +911,7 @@ class _Machine:
             yy = np.ascontiguousarray(y)
             return event_value(EVENT_RELEASE, model_id, t, yy, p, wp, tt0, tdt, table, ev, dcm)
 
+        g.batch_event = (EVENT_RELEASE, ev)
         return g
 
 
@@ -805,6 +976,7 @@ class FlightPhase:
             yy = np.ascontiguousarray(y[:size])
             return event_value(EVENT_LEVEL, FLIGHT, t, yy, self.p, wp, tt0, tdt, table, ev, dcm)
 
+        g.batch_event = (EVENT_LEVEL, ev)
         return g
 
 
@@ -813,6 +985,7 @@ def run_mission(
     model: str = "multibody",
     *,
     turbulence: tuple[float, float, np.ndarray] | None = None,
+    engine: str = "auto",
 ) -> MissionResult:
     """Simulate the whole airdrop, phase by phase (module docstring).
 
@@ -823,6 +996,12 @@ def run_mission(
         Model of the inflation and descent phases.
     turbulence : (t0, dt, table), optional
         Default: the scenario's seeded table over ``mission.t_end``.
+    engine : {"auto", "batch", "scipy"}
+        Integrator of every segment: ``scipy.integrate.solve_ivp`` (the reference, any
+        method), or the compiled Dormand-Prince RK45 of ``integrate/batch.py`` with the
+        same events (``batch``; ``auto`` picks it when both solver methods are RK45).
+        Both take the same RK45 steps; the events are located on each one's own dense
+        output.
 
     Raises
     ------
@@ -830,16 +1009,20 @@ def run_mission(
         On a numerical failure in any phase.
     """
     start = time.perf_counter()
-    m = _Machine(scenario, model, turbulence)
+    engine = resolve_engine(scenario, engine)
+    m = _Machine(scenario, model, turbulence, engine)
     s = scenario
     p = m.p
     outcome = _run_phases(m, s, model, p)
+    if engine == "batch":
+        m.fill_debris()
     traj = _assemble(m, s)
     records = _records(m, traj)
     wall = time.perf_counter() - start
     summary = {
         "model": model,
         "mission": True,
+        "engine": engine,
         "outcome": outcome,
         "phases": [r.to_dict() for r in records],
         "phase_codes": {str(v): k for k, v in PHASE_CODES.items()},
@@ -983,6 +1166,8 @@ def _run_phases(m: _Machine, s: Scenario, model: str, p: np.ndarray) -> str:
 
         def taut(t_, y_):
             return pack.line_margin(np.ascontiguousarray(y_), p_free, dcm)
+
+        taut.batch_event = (EVENT_LINE_STRETCH, np.zeros(EVENT_SIZE))
 
         reason, t, y = m.run(
             "line_stretch", "free", "pack", p_free, t, y, t + 60.0, [("line_stretch", taut, 1)]
