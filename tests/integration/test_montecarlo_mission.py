@@ -225,3 +225,23 @@ def test_mission_campaign_cli_and_simulate_sample_reproduce_a_row(tmp_path):
 def test_unknown_end_point_is_one_line_error(tmp_path):
     proc = run_cli("montecarlo", "--samples", "2", "--end-point", "cruise", "--out", str(tmp_path))
     assert_one_line_error(proc, "--end-point")
+
+
+def test_each_sample_flies_its_own_turbulence(tmp_path):
+    """independent() turbulence seeds: the samples differ only by their gusts."""
+    from airdropsim.scenario.load import validate
+
+    data = reference_scenario(TURBULENT).to_dict()
+    data["dispersion"] = {"wind.turbulence_seed": "independent()"}
+    camp = mc.Campaign(validate(data), 9, end_point="level_flight", chunk_size=2)
+    cols = mc.run_campaign(camp, 4, tmp_path, workers=1).result.columns
+    seeds = cols["wind.turbulence_seed"]
+    assert len(set(seeds)) == 4 and np.all(seeds == np.floor(seeds))
+    released = np.isfinite(cols["release_t"])
+    assert released.sum() >= 2 and len(set(cols["release_t"][released])) == released.sum()
+    # and sample k replays alone with its own seed (to the bit)
+    k = int(np.flatnonzero(released)[0])
+    alone = ms.run_missions_batch(
+        [reference_scenario([*TURBULENT[:-1], f"wind.turbulence_seed={int(seeds[k])}"])]
+    )[0]
+    assert alone["release_t"] == cols["release_t"][k]

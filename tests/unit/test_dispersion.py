@@ -218,3 +218,38 @@ def test_a_draw_breaking_a_bound_is_a_one_line_scenario_error():
 def test_reference_spec_entries_parse_from_their_text():
     for dist in REFERENCE_DISPERSION.values():
         assert parse_distribution(dist.to_text()) == dist
+
+
+def test_independent_gives_every_sample_its_own_turbulence_seed():
+    s = reference_scenario()
+    assert s.dispersion["wind.turbulence_seed"] == parse_distribution("independent()")
+    nominal = nominal_values(s)
+    seeds = [draw_sample(s.dispersion, nominal, 3, k)["wind.turbulence_seed"] for k in range(50)]
+    assert all(isinstance(v, int) and 0 <= v < 2**53 for v in seeds)
+    assert len(set(seeds)) == 50  # 50 draws from 2**53: a clash has probability ~1e-13
+    again = draw_sample(s.dispersion, nominal, 3, 7)["wind.turbulence_seed"]
+    assert again == seeds[7]  # (seed, index) fixes it
+    # the entry is the last of the spec: the earlier entries' draws do not see it
+    spec = dict(s.dispersion)
+    del spec["wind.turbulence_seed"]
+    short = draw_sample(spec, nominal, 3, 7)
+    full = draw_sample(s.dispersion, nominal, 3, 7)
+    assert all(short[k] == full[k] for k in short)
+    data = s.to_dict()
+    data["dispersion"] = {}
+    sc = validate_sample(apply_draws(data, full))
+    assert sc.wind.turbulence_seed == full["wind.turbulence_seed"]
+
+
+@pytest.mark.parametrize(
+    ("body", "fragment"),
+    [
+        ('"uav.mass" = "independent()"', "integer *_seed key"),
+        ('"wind.turbulence_seed" = "normal(nominal, 1)"', "a seed takes independent()"),
+        ('"wind.turbulence_seed" = "independent(3)"', "too many arguments"),
+    ],
+)
+def test_independent_only_for_seed_keys(tmp_path, body, fragment):
+    with pytest.raises(ScenarioError) as info:
+        _with_dispersion(tmp_path, body)
+    assert fragment in str(info.value) and "\n" not in str(info.value)

@@ -12,7 +12,11 @@ Distributions (``mean`` is a number or ``"nominal"``, the deterministic scenario
 * ``normal(mean, sd)``: Gaussian; ``sd >= 0`` (0: always the mean);
 * ``uniform(lo, hi)``: uniform on ``[lo, hi)``, ``lo < hi``;
 * ``truncnormal(sd, lo, hi[, mean])``: Gaussian about ``mean`` (default ``"nominal"``)
-  truncated to ``[lo, hi]``, ``lo < hi``; bounds are absolute values of the parameter.
+  truncated to ``[lo, hi]``, ``lo < hi``; bounds are absolute values of the parameter;
+* ``independent()``: for an integer ``*_seed`` key only (``wind.turbulence_seed``):
+  every sample gets a seed of its own, ``floor(u 2^53)`` of its variate ``u``, so each
+  sample flies its own turbulence realisation (without it every sample meets the same
+  gusts).  The reference spec has it.
 
 The deterministic scenario stays the nominal case; the spec only says how samples
 deviate from it.  A file's ``[dispersion]`` table replaces the reference spec as a whole
@@ -56,6 +60,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 __all__ = [
     "REFERENCE_DISPERSION",
     "Distribution",
+    "Independent",
     "Normal",
     "TruncNormal",
     "Uniform",
@@ -189,9 +194,32 @@ class TruncNormal(_Dist):
         return min(max(mu + self.sd * z, self.lo), self.hi)
 
 
-Distribution = Annotated[Normal | Uniform | TruncNormal, Field(discriminator="dist")]
-_KINDS: dict[str, type[_Dist]] = {"normal": Normal, "uniform": Uniform, "truncnormal": TruncNormal}
-_POSITIONAL = {"normal": ("mean", "sd"), "uniform": ("lo", "hi"), "truncnormal": ("sd", "lo", "hi")}
+class Independent(_Dist):
+    """``independent()``: a seed of its own for every sample (integer ``*_seed`` keys)."""
+
+    dist: Literal["independent"] = "independent"
+
+    def to_text(self) -> str:
+        return "independent()"
+
+    def ppf(self, u: float, nominal: float) -> int:
+        return int(u * 2.0**53)  # exact in a float64 column
+
+
+Distribution = Annotated[Normal | Uniform | TruncNormal | Independent, Field(discriminator="dist")]
+_KINDS: dict[str, type[_Dist]] = {
+    "normal": Normal,
+    "uniform": Uniform,
+    "truncnormal": TruncNormal,
+    "independent": Independent,
+}
+_POSITIONAL = {
+    "normal": ("mean", "sd"),
+    "uniform": ("lo", "hi"),
+    "truncnormal": ("sd", "lo", "hi"),
+    "independent": (),
+}
+_CHOICES = "normal, uniform, truncnormal or independent"
 _CALL = re.compile(r"^\s*([A-Za-z_]+)\s*\((.*)\)\s*$")
 _KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*(\[\d+\])?$")
 
@@ -201,12 +229,12 @@ def _parse_text(text: str) -> dict[str, Any]:
     m = _CALL.match(text)
     if not m:
         raise ValueError(
-            f"{text!r} is not a distribution: write normal(mean|nominal, sd), uniform(lo, hi) "
-            "or truncnormal(sd, lo, hi)"
+            f"{text!r} is not a distribution: write normal(mean|nominal, sd), uniform(lo, hi), "
+            "truncnormal(sd, lo, hi) or independent()"
         )
     kind = m.group(1).lower()
     if kind not in _KINDS:
-        raise ValueError(f"unknown distribution {kind!r}; choose normal, uniform or truncnormal")
+        raise ValueError(f"unknown distribution {kind!r}; choose {_CHOICES}")
     out: dict[str, Any] = {"dist": kind}
     args = [a.strip() for a in m.group(2).split(",")] if m.group(2).strip() else []
     positional = list(_POSITIONAL[kind])
@@ -247,10 +275,10 @@ def _one_line(err: ValidationError) -> str:
     elif kind == "finite_number":
         msg = "must be a finite number (NaN and inf are not allowed)"
     elif kind == "union_tag_invalid":
-        msg = "unknown distribution; choose normal, uniform or truncnormal"
+        msg = f"unknown distribution; choose {_CHOICES}"
         where = "dist"
     elif kind == "union_tag_not_found":
-        msg = "needs dist = 'normal', 'uniform' or 'truncnormal'"
+        msg = "needs dist = 'normal', 'uniform', 'truncnormal' or 'independent'"
         where = ""
     # the discriminated union puts the tag first in the location
     parts = where.split(".", 1)
@@ -261,7 +289,7 @@ def _one_line(err: ValidationError) -> str:
     return f"{where}: {msg}" if where else msg
 
 
-def parse_distribution(value: Any) -> Normal | Uniform | TruncNormal:
+def parse_distribution(value: Any) -> Normal | Uniform | TruncNormal | Independent:
     """A distribution from its table form, its text form, or an instance.
 
     Raises ``ValueError`` with a one-line message.
@@ -279,9 +307,9 @@ def parse_distribution(value: Any) -> Normal | Uniform | TruncNormal:
     cls = _KINDS.get(kind) if isinstance(kind, str) else None
     if cls is None:
         raise ValueError(
-            f"dist: unknown distribution {kind!r}; choose normal, uniform or truncnormal"
+            f"dist: unknown distribution {kind!r}; choose {_CHOICES}"
             if kind is not None
-            else "needs dist = 'normal', 'uniform' or 'truncnormal'"
+            else "needs dist = 'normal', 'uniform', 'truncnormal' or 'independent'"
         )
     for k, v in value.items():
         if isinstance(v, float) and not math.isfinite(v):
@@ -303,12 +331,12 @@ def _split_key(key: str) -> tuple[list[str], int | None]:
     return key.split("."), index
 
 
-def resolve_key(root: Any, key: str) -> float:
+def resolve_key(root: Any, key: str, *, seed: bool = False) -> float:
     """The nominal value of dotted ``key`` in ``root`` (a scenario or its validated fields).
 
     ``root`` is a :class:`~airdropsim.scenario.schema.Scenario`, or the dict of already
     validated fields a validator sees.  Raises ``ValueError`` (one line) for a key that
-    does not name a real-valued parameter.
+    does not name a real-valued parameter (with ``seed``: an integer ``*_seed`` one).
     """
     parts, index = _split_key(key)
     if parts[0] in ("integrator", "dispersion", "name"):
@@ -342,8 +370,19 @@ def resolve_key(root: Any, key: str) -> float:
         node = node[index]
     elif isinstance(node, tuple | list):
         raise ValueError(f"{key}: is a list; disperse one element, e.g. {key}[0]")
+    is_seed = isinstance(node, int) and not isinstance(node, bool) and parts[-1].endswith("seed")
+    if seed:
+        if not is_seed:
+            raise ValueError(
+                f"{key}: independent() gives every sample its own seed; it takes an integer "
+                f"*_seed key (got {node!r})"
+            )
+        return float(node)
     if isinstance(node, bool) or not isinstance(node, float):
-        raise ValueError(f"{key}: only real-valued parameters can be dispersed (got {node!r})")
+        hint = "; a seed takes independent()" if is_seed else ""
+        raise ValueError(
+            f"{key}: only real-valued parameters can be dispersed (got {node!r}){hint}"
+        )
     return float(node)
 
 
@@ -362,7 +401,7 @@ def validate_dispersion(value: Any, fields: dict[str, Any] | None) -> dict[str, 
         except ValueError as err:
             raise ValueError(f"{key}: {err}") from None
         if fields is not None:
-            resolve_key(fields, key)
+            resolve_key(fields, key, seed=isinstance(dist, Independent))
         out[key] = dist
     return out
 
@@ -399,7 +438,10 @@ def sample_rng(seed: int, index: int) -> np.random.Generator:
 
 def nominal_values(scenario: Any) -> dict[str, float]:
     """The nominal value of every dispersed key of ``scenario``."""
-    return {key: resolve_key(scenario, key) for key in scenario.dispersion}
+    return {
+        key: resolve_key(scenario, key, seed=isinstance(dist, Independent))
+        for key, dist in scenario.dispersion.items()
+    }
 
 
 def draw_sample(
@@ -410,7 +452,8 @@ def draw_sample(
     u = rng.random(len(spec))
     out = {}
     for j, (key, dist) in enumerate(spec.items()):
-        out[key] = float(dist.ppf(max(float(u[j]), _U_MIN), nominal[key]))
+        value = dist.ppf(max(float(u[j]), _U_MIN), nominal[key])
+        out[key] = value if isinstance(dist, Independent) else float(value)
     return out
 
 
@@ -475,8 +518,10 @@ def validate_sample(data: dict[str, Any]) -> Any:
 #:   your own spec: a known wind has a known direction.)
 #:   The dispersion is wind-dominated: a crosswind above ~1 m/s keeps the cross-track
 #:   speed criterion from ever holding, and the UAV drifts with the air under the
-#:   canopy and during its fall.
-REFERENCE_DISPERSION: dict[str, Normal | Uniform | TruncNormal] = {
+#:   canopy and during its fall;
+#: * the turbulence realisation: a seed of its own per sample (no effect while
+#:   ``wind.turbulence = "none"``, the reference).
+REFERENCE_DISPERSION: dict[str, Normal | Uniform | TruncNormal | Independent] = {
     "deployment.horizontal_speed": Normal(sd=2.0),
     "deployment.descent_rate": Normal(sd=1.0),
     "deployment.cross_track_speed": Normal(sd=0.5),
@@ -489,4 +534,5 @@ REFERENCE_DISPERSION: dict[str, Normal | Uniform | TruncNormal] = {
     "release.mechanism_delay": TruncNormal(sd=0.05, lo=0.1, hi=0.4),
     "wind.speed": TruncNormal(sd=0.5, lo=0.0, hi=60.0),
     "wind.from_heading": Uniform(lo=-180.0, hi=180.0),
+    "wind.turbulence_seed": Independent(),
 }
