@@ -164,6 +164,24 @@ class _Group:
             self.mon[idx] = m
         return r
 
+    def timed(self, phase, model, idx, t, y, p, t_end, solver, counter, **kw):
+        """A phase that ends at ``t_end`` (no stop event), for samples ``idx``.
+
+        ``t`` and ``y`` (all samples) are advanced in place; the ground fails a sample
+        (category ``kw["ground_category"]``, default ``ground_impact``).
+        """
+        category = kw.pop("ground_category", "ground_impact")
+        if not idx.size:
+            return
+        r = self.stage(model, idx, y[idx], p[idx], t[idx], t_end, solver, counter, **kw)
+        for a, j in enumerate(idx):
+            st = int(r.status[a])
+            if st == batch.STATUS_GROUND:
+                self.ground(j, phase, r.t_final[a], category)
+            elif st != batch.STATUS_T_END:
+                self.numerical(j, phase, st, r.t_final[a])
+            t[j], y[j] = r.t_final[a], r.y_final[a]
+
     def numerical(self, j, phase, status, t):
         what = (
             "step limit reached (integrator.max_rhs_evaluations)"
@@ -200,18 +218,10 @@ def _front(g: _Group) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     y_ej = np.stack([ejection_state(s, p_stowed[j]) for j, s in enumerate(g.s)])
     delay = np.array([s.mission.pack_release_delay for s in g.s])
     idx = _live(delay > 0)
-    if idx.size:
-        r = g.stage(
-            "rigid", idx, y_ej[idx], p_stowed[idx], 0.0 * delay[idx], delay[idx],
-            g.descent_solver, "descent_rhs_evaluations",
-        )  # fmt: skip
-        for a, j in enumerate(idx):
-            st = int(r.status[a])
-            if st == batch.STATUS_GROUND:
-                g.ground(j, "ejection", r.t_final[a])
-            elif st != batch.STATUS_T_END:
-                g.numerical(j, "ejection", st, r.t_final[a])
-            t[j], y_ej[j] = r.t_final[a], r.y_final[a]
+    g.timed(
+        "ejection", "rigid", idx, t, y_ej, p_stowed, delay[idx], g.descent_solver,
+        "descent_rhs_evaluations",
+    )  # fmt: skip
     # line stretch
     idx = _live(g.alive)
     y_pack = np.stack([line_stretch_state(g.s[j], y_ej[j], p_stowed[j], p_free[j]) for j in idx])
@@ -243,18 +253,10 @@ def _front(g: _Group) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
             y[j], p_main[j], t_fill[j] = hand.y, hand.p, hand.fill_time
     # inflation: the reduced-order schedule is in p_main (as run_mission's phase)
     idx = _live(g.alive & (t_fill > 0))
-    if idx.size:
-        r = g.stage(
-            model, idx, y[idx], p_main[idx], t[idx], t[idx] + t_fill[idx],
-            g.descent_solver, "descent_rhs_evaluations",
-        )  # fmt: skip
-        for a, j in enumerate(idx):
-            st = int(r.status[a])
-            if st == batch.STATUS_GROUND:
-                g.ground(j, "inflation", r.t_final[a])
-            elif st != batch.STATUS_T_END:
-                g.numerical(j, "inflation", st, r.t_final[a])
-            t[j], y[j] = r.t_final[a], r.y_final[a]
+    g.timed(
+        "inflation", model, idx, t, y, p_main, t[idx] + t_fill[idx], g.descent_solver,
+        "descent_rhs_evaluations",
+    )  # fmt: skip
     return t, y, p_main
 
 
@@ -357,18 +359,10 @@ def _run_group(g: _Group) -> None:
     # the release mechanism's delay, still under the canopy
     delay = np.array([s.release.mechanism_delay for s in g.s])
     idx = _live(g.alive & (delay > 0))
-    if idx.size:
-        r = g.stage(
-            model, idx, y[idx], p[idx], t[idx], t[idx] + delay[idx], g.descent_solver,
-            "fall_rhs_evaluations",
-        )  # fmt: skip
-        for a, j in enumerate(idx):
-            st = int(r.status[a])
-            if st == batch.STATUS_GROUND:
-                g.ground(j, "release", r.t_final[a], "ground_before_cut")
-            elif st != batch.STATUS_T_END:
-                g.numerical(j, "release", st, r.t_final[a])
-            t[j], y[j] = r.t_final[a], r.y_final[a]
+    g.timed(
+        "release", model, idx, t, y, p, t[idx] + delay[idx], g.descent_solver,
+        "fall_rhs_evaluations", ground_category="ground_before_cut",
+    )  # fmt: skip
     # the cut: the UAV alone, wings unfolding, then the pull-up law
     idx = _live(g.alive)
     if not idx.size:
@@ -393,18 +387,10 @@ def _run_group(g: _Group) -> None:
         ev[j] = fp.level_params()
         level_dwell[j] = fp.pullup.level_dwell
     idx = _live(g.alive & (t_latch > t))
-    if idx.size:
-        r = g.stage(
-            "flight", idx, yf[idx], pf[idx], t[idx], t_latch[idx], g.flight_solver,
-            "fall_rhs_evaluations", latched=False,
-        )  # fmt: skip
-        for a, j in enumerate(idx):
-            st = int(r.status[a])
-            if st == batch.STATUS_GROUND:
-                g.ground(j, "wing_deployment", r.t_final[a])
-            elif st != batch.STATUS_T_END:
-                g.numerical(j, "wing_deployment", st, r.t_final[a])
-            t[j], yf[j] = r.t_final[a], r.y_final[a]
+    g.timed(
+        "wing_deployment", "flight", idx, t, yf, pf, t_latch[idx], g.flight_solver,
+        "fall_rhs_evaluations", latched=False,
+    )  # fmt: skip
     t_level, y_level = _watch(
         g, "flight", t, yf, pf, ev, level_dwell, horizon, g.flight_solver,
         "fall_rhs_evaluations",
