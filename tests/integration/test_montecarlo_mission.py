@@ -245,3 +245,9 @@ def test_each_sample_flies_its_own_turbulence(tmp_path):
         [reference_scenario([*TURBULENT[:-1], f"wind.turbulence_seed={int(seeds[k])}"])]
     )[0]
     assert alone["release_t"] == cols["release_t"][k]
+
+
+@pytest.mark.parametrize("model", ["rigid", "pointmass"])
+def test_the_baselines_fly_mission_samples_too(model):
+    s = reference_scenario()
+    _compare(ms.run_missions_batch([s], model)[0], ms.run_mission_sample(s, model))
