@@ -118,12 +118,13 @@ def analyse_descent(traj: Trajectory, scenario: Scenario) -> DescentAnalysis:
         traj["descent_rate"],
         stabilization_criteria(scenario),
     )
+    air = scenario.release.velocity_frame == "air"
     rel = find_release(
         t,
         traj["pitch_deviation"],
-        traj["vx"],
-        traj["vz"],
-        traj["descent_rate"],
+        traj["vx_air"] if air else traj["vx"],
+        traj["vz_air"] if air else traj["vz"],
+        -traj["vy_air"] if air else traj["descent_rate"],
         release_criteria(scenario),
     )
 

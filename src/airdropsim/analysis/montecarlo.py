@@ -251,6 +251,7 @@ def _watch_row(s: Scenario) -> np.ndarray:
     w[batch.W_DR_MIN] = r.descent_rate_min
     w[batch.W_DR_MAX] = r.descent_rate_max
     w[batch.W_DWELL] = r.dwell
+    w[batch.W_AIR] = 1.0 if r.velocity_frame == "air" else 0.0
     return w
 
 
@@ -266,14 +267,23 @@ def _has_delay(t_release: float, delay: float) -> bool:
     return delay > 0.0 and t_release + delay > t_release
 
 
-def _release(
-    res: dict[str, Any], s: Scenario, model: str, t: np.ndarray, rows: np.ndarray, p: np.ndarray
-) -> int | None:
-    """Find the release on the rows; fill the release columns; return the row index."""
-    sig = release_signals(model, rows, p, s.release.hanging_pitch)
+def _find_release(s: Scenario, model: str, t, rows, p, turb):
+    """``analysis.release.find_release`` on the rows, in ``release.velocity_frame``."""
+    air = None
+    if s.release.velocity_frame == "air":
+        air = (t, wind_params(s), turb or system.no_turbulence())
+    sig = release_signals(model, rows, p, s.release.hanging_pitch, air)
     rel = find_release(
         t, sig["pitch_deviation"], sig["vx"], sig["vz"], sig["descent_rate"], release_criteria(s)
     )
+    return rel, sig
+
+
+def _release(
+    res: dict[str, Any], s: Scenario, model: str, t: np.ndarray, rows: np.ndarray, p, turb
+) -> int | None:
+    """Find the release on the rows; fill the release columns; return the row index."""
+    rel, sig = _find_release(s, model, t, rows, p, turb)
     if not rel.found:
         return None
     j = int(rel.index)
@@ -281,16 +291,13 @@ def _release(
     res["release_t"] = float(t[j])
     for k in ("x", "y", "z", "vx", "vz"):
         res[f"release_{k}"] = float(st[k][0])
-    res["release_descent_rate"] = float(sig["descent_rate"][j])
+    res["release_descent_rate"] = float(-st["vy"][0])  # ground, as the other columns
     res["release_pitch_deviation"] = float(sig["pitch_deviation"][j])
     return j
 
 
-def _no_release_reason(s: Scenario, model: str, t, rows, p, how: str) -> str:
-    sig = release_signals(model, rows, p, s.release.hanging_pitch)
-    rel = find_release(
-        t, sig["pitch_deviation"], sig["vx"], sig["vz"], sig["descent_rate"], release_criteria(s)
-    )
+def _no_release_reason(s: Scenario, model: str, t, rows, p, turb, how: str) -> str:
+    rel, _ = _find_release(s, model, t, rows, p, turb)
     return f"{rel.reason} (descent ended by {how})"
 
 
@@ -369,7 +376,7 @@ def _run_batch(
             k = int(r1.n_out[a])
             t, rows = r1.t_out[:k], r1.y_out[a, :k]
             st = int(r1.status[a])
-            i_rel = _release(res, s, model, t, rows, params[j]) if k else None
+            i_rel = _release(res, s, model, t, rows, params[j], turbs[j]) if k else None
             if i_rel is not None:
                 released[j] = True
                 y_rel[j] = rows[i_rel]
@@ -380,7 +387,8 @@ def _run_batch(
                 fail(res, "numerical", "release watch fired but the detector found no release")
             else:
                 how = "ground contact" if st == batch.STATUS_GROUND else "integrator.t_end"
-                fail(res, "no_release", _no_release_reason(s, model, t, rows, params[j], how))
+                reason = _no_release_reason(s, model, t, rows, params[j], turbs[j], how)
+                fail(res, "no_release", reason)
 
     # 2. the mechanism delay, still under the canopy
     delay = np.array([s.release.mechanism_delay for s in scenarios])
@@ -471,10 +479,10 @@ def _run_scipy_one(s: Scenario, model: str, end_point: str) -> dict[str, Any]:
     res["descent_rhs_evaluations"] = int(raw.nfev)
     k = len(raw.t) - 1 if raw.status == "ground" else len(raw.t)  # grid rows only
     t, rows = raw.t[:k], raw.y[:k]
-    i_rel = _release(res, s, model, t, rows, p)
+    i_rel = _release(res, s, model, t, rows, p, turb)
     if i_rel is None:
         how = "ground contact" if raw.status == "ground" else "integrator.t_end"
-        fail(res, "no_release", _no_release_reason(s, model, t, rows, p, how))
+        fail(res, "no_release", _no_release_reason(s, model, t, rows, p, turb, how))
         return res
     y_cut, t_cut = rows[i_rel], float(t[i_rel])
     delay = s.release.mechanism_delay

@@ -139,8 +139,9 @@ EVENT_LEVEL = 2  # the level-flight margin crosses zero (flight model)
 EVENT_RELEASE = 3  # the release-criteria margin crosses zero (descent models)
 #: Per-sample event parameters (unused entries ignored): EVENT_LEVEL (level_gamma deg,
 #: level_rate deg/s, t_engage s); EVENT_RELEASE (pitch_max deg, hanging pitch deg,
-#: vx_max, vz_max, descent-rate min, max m/s), i.e. the watch row without the dwell.
-EVENT_SIZE = 6
+#: vx_max, vz_max, descent-rate min, max m/s, 1.0 for air-relative speeds), i.e. the
+#: watch row without the dwell.
+EVENT_SIZE = 7
 
 # --- per-sample status codes ------------------------------------------------------
 STATUS_GROUND = 0  # ground contact (terminal event)
@@ -166,7 +167,8 @@ W_VZ_MAX = 3  # |cross-track speed vz| <= this, m/s
 W_DR_MIN = 4  # descent rate >= this, m/s
 W_DR_MAX = 5  # descent rate <= this, m/s
 W_DWELL = 6  # all criteria held this long, s
-WATCH_SIZE = 7
+W_AIR = 7  # 1.0: the speeds relative to the air at the UAV (release.velocity_frame)
+WATCH_SIZE = 8
 #: every watch threshold is tightened by this (deg, m/s): the watch never fires early
 WATCH_MARGIN = 1e-9
 
@@ -269,7 +271,22 @@ def _uav_height(model_id, y, p, dcm):
 
 
 @numba.njit(cache=True, nogil=True)
-def _release_signals(model_id, y, p, dcm):
+def _release_signals(model_id, t, y, p, wp, tt0, tdt, table, air, dcm):
+    """``(vx, vy, vz, pitch)``: UAV velocity (m/s) and Z-Y-X pitch (rad).
+
+    The ground velocity, or with ``air`` the velocity relative to the air at the UAV.
+    """
+    vx, vy, vz, pitch = _ground_signals(model_id, y, p, dcm)
+    if air:
+        wind = wind_at(t, _uav_height(model_id, y, p, dcm), wp, tt0, tdt, table)
+        vx -= wind[0]
+        vy -= wind[1]
+        vz -= wind[2]
+    return vx, vy, vz, pitch
+
+
+@numba.njit(cache=True, nogil=True)
+def _ground_signals(model_id, y, p, dcm):
     """``(vx, vy, vz, pitch)``: UAV ground velocity (m/s) and Z-Y-X pitch (rad)."""
     if model_id == POINTMASS:
         vx = y[L.M_V]
@@ -296,9 +313,10 @@ def _release_signals(model_id, y, p, dcm):
 
 
 @numba.njit(cache=True, nogil=True)
-def _watch_holds(model_id, y, p, watch, dcm):
+def _watch_holds(model_id, t, y, p, wp, tt0, tdt, table, watch, dcm):
     """Whether the (tightened) release criteria hold at state ``y`` (module docstring)."""
-    vx, vy, vz, pitch = _release_signals(model_id, y, p, dcm)
+    air = watch[W_AIR] > 0.5
+    vx, vy, vz, pitch = _release_signals(model_id, t, y, p, wp, tt0, tdt, table, air, dcm)
     deviation = math.degrees(pitch) - watch[W_HANGING]
     m = WATCH_MARGIN
     return (
@@ -311,9 +329,10 @@ def _watch_holds(model_id, y, p, watch, dcm):
 
 
 @numba.njit(cache=True, nogil=True)
-def _release_margin(model_id, y, p, ev, dcm):
+def _release_margin(model_id, t, y, p, wp, tt0, tdt, table, ev, dcm):
     """Smallest margin of the release criteria (deg, m/s; >= 0 when all hold)."""
-    vx, vy, vz, pitch = _release_signals(model_id, y, p, dcm)
+    air = ev[6] > 0.5
+    vx, vy, vz, pitch = _release_signals(model_id, t, y, p, wp, tt0, tdt, table, air, dcm)
     return min(
         ev[0] - abs(math.degrees(pitch) - ev[1]),
         ev[2] - vx,
@@ -339,7 +358,7 @@ def event_value(event_id, model_id, t, y, p, wp, tt0, tdt, table, ev, dcm):
     if event_id == EVENT_LINE_STRETCH:
         return pack.line_margin(y, p, dcm)
     if event_id == EVENT_RELEASE:
-        return _release_margin(model_id, y, p, ev, dcm)
+        return _release_margin(model_id, t, y, p, wp, tt0, tdt, table, ev, dcm)
     fq = flight.F_Q
     fv = flight.F_V
     quat_to_dcm(y[fq : fq + 4], dcm)
@@ -623,7 +642,7 @@ def _integrate_one(
     if i_grid < n_out and t_grid[i_grid] == t0:
         y_grid[i_grid, :] = y
         i_grid += 1
-        if watch_on and _watch_holds(model_id, y, p, watch, dcm):
+        if watch_on and _watch_holds(model_id, t, y, p, wp, tt0, tdt, table, watch, dcm):
             run_open = True
             run_start = t0
             if dwell_needed == 0.0:
@@ -763,7 +782,8 @@ def _integrate_one(
             i_grid += 1
             if watch_on:
                 t_row = t_grid[i_grid - 1]
-                if _watch_holds(model_id, y_grid[i_grid - 1], p, watch, dcm):
+                yr = y_grid[i_grid - 1]
+                if _watch_holds(model_id, t_row, yr, p, wp, tt0, tdt, table, watch, dcm):
                     if not run_open:
                         run_open = True
                         run_start = t_row
@@ -1047,13 +1067,14 @@ def release_event_params(scenario: Scenario) -> np.ndarray:
     """``EVENT_RELEASE`` parameters of the scenario's ``[release]`` criteria."""
     r = scenario.release
     ev = np.zeros(EVENT_SIZE)
-    ev[:6] = (
+    ev[:7] = (
         r.pitch_max,
         r.hanging_pitch,
         r.along_track_speed_max,
         r.cross_track_speed_max,
         r.descent_rate_min,
         r.descent_rate_max,
+        1.0 if r.velocity_frame == "air" else 0.0,
     )
     return ev
 

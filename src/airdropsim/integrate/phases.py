@@ -178,6 +178,9 @@ MISSION_COLUMNS = (
     "descent_rate",
     "speed",
     "airspeed",
+    "vx_air",
+    "vy_air",
+    "vz_air",
     "pitch",
     "yaw",
     "roll",
@@ -1492,6 +1495,7 @@ def _segment_columns(m: _Machine, s: Scenario, seg: _Segment) -> dict[str, np.nd
     cols["descent_rate"] = -v[:, 1]
     cols["speed"] = np.linalg.norm(v, axis=1)
     cols["airspeed"] = np.linalg.norm(v - wind, axis=1)
+    cols["vx_air"], cols["vy_air"], cols["vz_air"] = (v - wind).T
     cols["pitch"] = np.degrees(pitch)
     cols["yaw"] = np.degrees(yaw)
     cols["roll"] = np.degrees(roll)

@@ -42,6 +42,7 @@ import numpy as np
 
 from airdropsim.integrate.solve import RawSolution, integrate
 from airdropsim.models import layout as L
+from airdropsim.physics.wind import wind_at
 from airdropsim.scenario.schema import Scenario
 
 __all__ = [
@@ -196,19 +197,34 @@ def uav_state(model: str, y: np.ndarray, p: np.ndarray) -> dict[str, np.ndarray]
 
 
 def release_signals(
-    model: str, y: np.ndarray, p: np.ndarray, hanging_pitch: float
+    model: str,
+    y: np.ndarray,
+    p: np.ndarray,
+    hanging_pitch: float,
+    air: tuple[np.ndarray, np.ndarray, tuple[float, float, np.ndarray]] | None = None,
 ) -> dict[str, np.ndarray]:
     """The inputs of ``analysis.release.find_release`` for states (n, size) on a grid.
 
     ``pitch_deviation`` (deg, from ``hanging_pitch``), ``vx``, ``vz`` and
-    ``descent_rate`` (m/s) of the UAV mass centre, as in the output columns.
+    ``descent_rate`` (m/s) of the UAV mass centre, as in the output columns; with
+    ``air = (t, wind_params, turbulence)`` relative to the air at the UAV
+    (``release.velocity_frame = "air"``: the ``vx_air``, ``vz_air``, ``-vy_air`` columns).
     """
     s = uav_state(model, y, p)
+    n_rows = len(s["y"])
+    vx, vy, vz = s["vx"], s["vy"], s["vz"]
+    if air is not None:
+        t, wp, (tt0, tdt, table) = air
+        heights = s["y"]
+        w = np.array(
+            [wind_at(float(t[i]), float(heights[i]), wp, tt0, tdt, table) for i in range(n_rows)]
+        ).reshape(-1, 3)
+        vx, vy, vz = vx - w[:, 0], vy - w[:, 1], vz - w[:, 2]
     return {
         "pitch_deviation": s["pitch"] - hanging_pitch,
-        "vx": s["vx"],
-        "vz": s["vz"],
-        "descent_rate": -s["vy"],
+        "vx": vx,
+        "vz": vz,
+        "descent_rate": -vy,
     }
 
 

@@ -250,7 +250,9 @@ def output_columns(m: Model, scenario: Scenario, t, y, p, turbulence=None) -> di
     cols["vx"], cols["vy"], cols["vz"] = v[:, 0], v[:, 1], v[:, 2]
     cols["descent_rate"] = -v[:, 1]
     cols["speed"] = np.linalg.norm(v, axis=1)
-    cols["airspeed"] = np.linalg.norm(v - _wind_at_points(scenario, t, r, turbulence), axis=1)
+    v_air = v - _wind_at_points(scenario, t, r, turbulence)
+    cols["airspeed"] = np.linalg.norm(v_air, axis=1)
+    cols["vx_air"], cols["vy_air"], cols["vz_air"] = v_air[:, 0], v_air[:, 1], v_air[:, 2]
     cols["pitch"] = np.degrees(att["pitch"])
     cols["yaw"] = np.degrees(att["yaw"])
     cols["roll"] = np.degrees(att["roll"])
