@@ -166,15 +166,32 @@ def test_line_stretch_event_is_located_where_the_lines_come_taut():
         (["deployment.altitude=25"], "no_release"),  # the ground before the criteria hold
         (["flight.pullup.duration=1.5"], "no_level_flight"),
         (["flight.pullup.min_height=420"], "pullup_limit"),  # bottoms out near 400 m
+        # mission.t_end first: before line stretch, in the release dwell, in the level one
+        (["mission.t_end=0.25"], "numerical"),
+        (["release.dwell=0.5", "mission.t_end=4.2"], "no_release"),
+        (["release.dwell=0.5", "mission.t_end=9.95"], "no_level_flight"),
+        (["flight.pullup.duration=0.1"], "no_level_flight"),  # ends before the latch
+        (["integrator.max_rhs_evaluations=1500"], "numerical"),  # the mission's budget
     ],
-    ids=["crash-in-pull-up", "ground-before-release", "short-pull-up", "below-safe-height"],
+    ids=[
+        "crash-in-pull-up",
+        "ground-before-release",
+        "short-pull-up",
+        "below-safe-height",
+        "t-end-before-line-stretch",
+        "t-end-in-release-dwell",
+        "t-end-in-level-dwell",
+        "horizon-before-latch",
+        "evaluation-budget",
+    ],
 )
 def test_failures_agree_between_engines(overrides, category):
     s = reference_scenario(overrides)
     a = ms.run_missions_batch([s])[0]
     b = ms.run_mission_sample(s)
     assert a["failure"] == b["failure"] == category, (a["status"], b["status"])
-    assert a["status"] == b["status"]  # the same phase and time (4 digits)
+    if category != "numerical":  # (the two budgets word their step limits differently)
+        assert a["status"] == b["status"]  # the same phase and time (4 digits)
 
 
 def test_mission_campaign_is_reproducible_across_workers(tmp_path):
@@ -251,3 +268,9 @@ def test_each_sample_flies_its_own_turbulence(tmp_path):
 def test_the_baselines_fly_mission_samples_too(model):
     s = reference_scenario()
     _compare(ms.run_missions_batch([s], model)[0], ms.run_mission_sample(s, model))
+
+
+def test_a_payload_scenario_has_no_level_flight_end_point():
+    s = reference_scenario(['mission.end_point="ground"'])
+    with pytest.raises(mc.CampaignError, match="mission.end_point"):
+        mc.Campaign(s, 1, end_point="level_flight")

@@ -151,8 +151,8 @@ def test_mission_with_turbulence_and_gust_completes():
     ids=["calm", "turbulent"],
 )
 def test_compiled_and_scipy_engines_fly_the_same_mission(overrides):
-    """The compiled RK45 (default) and solve_ivp take the same steps; the events are
-    located on different fourth-order dense outputs (scipy's RK45 interpolant vs the
+    """The compiled RK45 (default) and solve_ivp take the same steps up to the cut; the
+    events are located on different fourth-order dense outputs (scipy's RK45 interpolant vs the
     dopri5 extension), so phase times agree to 1e-3 s and positions to 5 cm (seen: 6e-6 s
     and 0.6 mm on a 54-s turbulent mission); every row count and column is shared."""
     s = reference_scenario(overrides)
@@ -176,3 +176,19 @@ def test_the_scipy_engine_serves_other_methods():
     assert run_mission(s).trajectory.summary["engine"] == "scipy"
     with pytest.raises(ValueError, match="RK45 only"):
         run_mission(s, engine="batch")
+
+
+@pytest.mark.parametrize("engine", ["batch", "scipy"])
+def test_both_engines_keep_the_evaluation_budget(engine):
+    from airdropsim.integrate.solve import SimulationError
+
+    s = reference_scenario(["integrator.max_rhs_evaluations=1000"])
+    with pytest.raises(SimulationError, match="step limit"):
+        run_mission(s, engine=engine)
+
+
+def test_a_dwell_cut_short_by_t_end_is_not_a_release():
+    s = reference_scenario(["release.dwell=0.5", "mission.t_end=4.2"])
+    for engine in ("batch", "scipy"):
+        m = run_mission(s, engine=engine)
+        assert m.outcome == "t_end" and "cut" not in m.events, engine

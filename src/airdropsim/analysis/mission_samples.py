@@ -26,9 +26,10 @@ Two engines, as for the descent campaigns:
 ``scipy`` (:func:`run_mission_sample`)
     ``phases.run_mission(engine="scipy")`` itself (``solve_ivp``), the reference.
 
-The two take the same phases and events; their steps differ only where ``run_mission``
-splits a phase into segments for its output rows (``solve_ivp`` steps restart there),
-so their end points agree to the integration tolerance, not to the bit (tested).
+The two take the same phases, events and RK45 steps up to the cut; each locates the
+events on its own dense output, and from the cut on ``run_mission`` also integrates the
+released canopy in the same ``solve_ivp`` system (so its error norm and steps differ).
+Their end points therefore agree to the integration tolerance, not to the bit (tested).
 
 Differences from the descent end point ``folded_fall`` (kept as it was, for comparable
 results): there the descent starts inflated at the ``[deployment]`` state and the release
@@ -38,14 +39,18 @@ is the first *output row* meeting the criteria (the paper's reading, as
 Failure categories: ``ground_impact`` (the ground before level flight, in ejection, line
 stretch, inflation or the flight phases), ``no_release`` (the ground or ``mission.t_end``
 before the release criteria held for the dwell), ``ground_before_cut``,
-``no_level_flight`` (no level flight within ``flight.pullup.duration`` of the cut) and
-``numerical``.  Not recorded per sample: the peak load factor and minimum height of the
-pull-up (``simulate --mission`` reports them for one trajectory).
+``no_level_flight`` (no level flight within ``flight.pullup.duration`` of the cut, or
+none verified before ``mission.t_end``), ``pullup_limit`` (level flight reached, with a
+stall, a load factor above the limit or a height below the safe minimum on the way:
+from the flight monitors of the batch integrator, sampled at the step ends) and
+``numerical``.  The level-flight hold (``mission.level_flight_hold``) and the released
+canopy's drift are not simulated.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -54,12 +59,14 @@ from airdropsim.analysis.mission import pullup_limit_reasons, pullup_report
 from airdropsim.analysis.sample_result import empty_result, fail
 from airdropsim.integrate import batch
 from airdropsim.integrate.phases import (
+    RELEASE_NOT_HELD,
     FlightPhase,
     ejection_state,
     free_uav_params,
     initial_state_from_inflated,
     line_stretch_handoff,
     line_stretch_state,
+    no_level_flight_reason,
     run_mission,
     uav_at_cut,
 )
@@ -122,7 +129,7 @@ class _Group:
         self.descent_solver = {"rtol": ig.rtol, "atol": ig.atol, "max_step": ig.max_step}
         pu = scenarios[0].flight.pullup
         self.flight_solver = {"rtol": pu.rtol, "atol": pu.atol, "max_step": pu.max_step}
-        self.max_steps = max(1, ig.max_rhs_evaluations // 6)
+        self.max_rhs = int(ig.max_rhs_evaluations)
         # pull-up extremes over the flight calls (batch.MON_*); alpha after the latch only
         self.mon = np.empty((self.n, batch.MONITOR_SIZE))
         self.mon[:, [batch.MON_MIN_HEIGHT, batch.MON_MIN_LOAD]] = np.inf
@@ -131,38 +138,59 @@ class _Group:
     def stage(self, model, idx, y0, params, t0, t_end, solver, counter, latched=True, **kw):
         """One compiled call for samples ``idx``; adds the evaluations to ``counter``.
 
-        Flight calls also fold their monitors into :attr:`mon` (the angle of attack
-        only once the wings are ``latched``, as ``analysis.mission.pullup_report``).
+        Every end is clipped to ``mission.t_end``; a sample already there is not run
+        (status ``STATUS_T_END`` at its start, as ``run_mission`` skips an empty span).
+        Each sample may spend what is left of its ``integrator.max_rhs_evaluations``
+        (counted over the whole mission, as ``run_mission``).  Flight calls also fold
+        their monitors into :attr:`mon` (the angle of attack only once the wings are
+        ``latched``, as ``analysis.mission.pullup_report``).
         """
         flying = model == "flight"
+        n = idx.size
+        t0 = np.broadcast_to(np.asarray(t0, dtype=float), (n,)).copy()
+        te = np.minimum(np.broadcast_to(np.asarray(t_end, dtype=float), (n,)), self.t_limit[idx])
+        out = _StageResult(
+            np.full(n, batch.STATUS_T_END), t0.copy(), np.array(y0, dtype=float, copy=True)
+        )
+        go = np.flatnonzero(te > t0)
+        if not go.size:
+            return out
+        used = np.array(
+            [self.res[j]["descent_rhs_evaluations"] + self.res[j]["fall_rhs_evaluations"]
+             for j in idx[go]]
+        )  # fmt: skip
+        if "event_params" in kw:
+            kw = {**kw, "event_params": np.asarray(kw["event_params"])[go]}
         r = batch.integrate_batch(
             model,
-            y0,
-            params,
-            self.w[idx],
-            t0,
-            np.minimum(t_end, self.t_limit[idx]),
+            out.y_final[go],
+            params[go],
+            self.w[idx[go]],
+            t0[go],
+            te[go],
             turbulence=self.turb_arg,
-            max_steps=self.max_steps,
+            max_steps=self.max_rhs,
+            max_nfev=np.maximum(self.max_rhs - used, 1),
             threads=self.threads,
             monitor=flying,
             **solver,
             **kw,
         )
-        for a, j in enumerate(idx):
+        out.status[go], out.t_final[go], out.y_final[go] = r.status, r.t_final, r.y_final
+        for a, j in enumerate(idx[go]):
             self.res[j][counter] += int(r.nfev[a])
+            if used[a] + int(r.nfev[a]) > self.max_rhs:
+                out.status[go[a]] = batch.STATUS_MAX_STEPS  # the mission's budget is spent
         if flying:
-            m, new = self.mon[idx], r.monitors
+            m, new = self.mon[idx[go]], r.monitors
             for k in (batch.MON_MIN_HEIGHT, batch.MON_MIN_LOAD):
                 m[:, k] = np.minimum(m[:, k], new[:, k])
-            m[:, batch.MON_MAX_LOAD] = np.maximum(
-                m[:, batch.MON_MAX_LOAD], new[:, batch.MON_MAX_LOAD]
-            )
-            if latched:
-                k = batch.MON_MAX_ALPHA
+            for k in (
+                (batch.MON_MAX_LOAD, batch.MON_MAX_ALPHA) if latched else (batch.MON_MAX_LOAD,)
+            ):
                 m[:, k] = np.maximum(m[:, k], new[:, k])
-            self.mon[idx] = m
-        return r
+            self.mon[idx[go]] = m
+        return out
 
     def timed(self, phase, model, idx, t, y, p, t_end, solver, counter, **kw):
         """A phase that ends at ``t_end`` (no stop event), for samples ``idx``.
@@ -194,6 +222,15 @@ class _Group:
     def ground(self, j, phase, t, category="ground_impact"):
         fail(self.res[j], category, f"ground contact in the {phase} phase at t = {t:.4g} s")
         self.alive[j] = False
+
+
+@dataclass
+class _StageResult:
+    """What :meth:`_Group.stage` returns (``batch.BatchResult``'s fields it needs)."""
+
+    status: np.ndarray
+    t_final: np.ndarray
+    y_final: np.ndarray
 
 
 def _live(mask: np.ndarray) -> np.ndarray:
@@ -263,8 +300,9 @@ def _front(g: _Group) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 def _watch(g, model, t, y, p, ev, dwell, horizon, solver, counter, names):
     """The "criteria met, held for the dwell" loop of ``run_mission`` for all samples.
 
-    ``names`` = (phase, no-criteria category, its message (``run_mission``'s), ground
-    category, event).
+    ``names`` = (phase, no-criteria category, its message ``f(j, by_limit)``
+    (``run_mission``'s; ``by_limit``: ``mission.t_end`` ended the watch), ground
+    category, event).  A dwell that ``mission.t_end`` cuts short is not verified.
     Returns ``(t_met, y_met)``: the time and state at which the criteria started to hold
     (the verified interval's start); ``t``/``y`` are left at its end (the dwell's).
     """
@@ -294,7 +332,7 @@ def _watch(g, model, t, y, p, ev, dwell, horizon, solver, counter, names):
                 if st == batch.STATUS_GROUND:
                     g.ground(j, phase, r.t_final[a], ground_category)
                 elif st == batch.STATUS_T_END:
-                    fail(g.res[j], none_category, none_reason(j))
+                    fail(g.res[j], none_category, none_reason(j, horizon[j] > g.t_limit[j]))
                     g.alive[j] = False
                 elif st != batch.STATUS_EVENT:
                     g.numerical(j, phase, st, r.t_final[a])
@@ -306,6 +344,7 @@ def _watch(g, model, t, y, p, ev, dwell, horizon, solver, counter, names):
         for j in idx:
             t_met[j], y_met[j] = t[j], y[j]
         held = idx[dwell[idx] > 0]
+        clipped = t[held] + dwell[held] > g.t_limit[held]
         if held.size:
             r = g.stage(
                 model, held, y[held], p[held], t[held], t[held] + dwell[held], solver, counter,
@@ -318,6 +357,9 @@ def _watch(g, model, t, y, p, ev, dwell, horizon, solver, counter, names):
                     g.ground(j, phase, r.t_final[a], ground_category)
                 elif st == batch.STATUS_EVENT:
                     searching[j] = True  # lost within the dwell: watch again
+                elif st == batch.STATUS_T_END and clipped[a]:
+                    fail(g.res[j], none_category, none_reason(j, True))
+                    g.alive[j] = False
                 elif st == batch.STATUS_T_END:
                     pending[j] = False  # verified
                 else:
@@ -341,7 +383,7 @@ def _run_group(g: _Group) -> None:
     _watch(
         g, model, t, y, p, ev, dwell, g.t_limit.copy(), g.descent_solver,
         "descent_rhs_evaluations",
-        ("descent", "no_release", lambda j: "release criteria never held before mission.t_end",
+        ("descent", "no_release", lambda j, by_limit: RELEASE_NOT_HELD,
          "no_release",
          batch.EVENT_RELEASE),
     )  # fmt: skip
@@ -395,8 +437,8 @@ def _run_group(g: _Group) -> None:
         g, "flight", t, yf, pf, ev, level_dwell, horizon, g.flight_solver,
         "fall_rhs_evaluations",
         ("pull_up", "no_level_flight",
-         lambda j: "no level flight within flight.pullup.duration = "
-         f"{g.s[j].flight.pullup.duration:g} s",
+         lambda j, by_limit: no_level_flight_reason(
+             g.s[j].flight.pullup.duration, g.t_limit[j], by_limit),
          "ground_impact",
          batch.EVENT_LEVEL),
     )  # fmt: skip
@@ -455,8 +497,13 @@ _GROUND_CATEGORY = {
 
 
 def run_mission_sample(s: Scenario, model: str = "multibody") -> dict[str, Any]:
-    """One mission sample with ``phases.run_mission`` (``solve_ivp``), the reference."""
+    """One mission sample with ``phases.run_mission`` (``solve_ivp``), the reference.
+
+    Without the level-flight hold (``mission.level_flight_hold = 0``): the sample ends
+    at verified level flight, as the batch engine's.
+    """
     res = empty_result()
+    s = s.model_copy(update={"mission": s.mission.model_copy(update={"level_flight_hold": 0.0})})
     try:
         m = run_mission(
             s, model, turbulence=mission_turbulence(s) or no_turbulence(), engine="scipy"
@@ -507,6 +554,9 @@ def run_mission_sample(s: Scenario, model: str = "multibody") -> dict[str, Any]:
         fail(res, category, f"ground contact in the {phase} phase at t = {t:.4g} s")
     elif m.outcome == "no_level_flight":
         fail(res, "no_level_flight", ev.get("pullup_reason", "no level flight"))
+    elif "line_stretch" not in ev and not s.inflation.external_state:
+        t_last = float(m.trajectory["t"][-1])
+        fail(res, "numerical", f"no line stretch by t = {t_last:.4g} s")
     else:
         fail(res, "no_release", ev.get("release_reason", f"mission ended: {m.outcome}"))
     return res

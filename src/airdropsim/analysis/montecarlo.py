@@ -210,12 +210,14 @@ class Campaign:
                 f"integrator.method: the batch engine is RK45 only (scenario asks "
                 f"{self.scenario.integrator.method}); use --engine scipy"
             )
+        mission = self.end_point == MISSION_END_POINT
+        if mission and self.scenario.mission.end_point != "level_flight":
+            raise CampaignError(
+                "mission.end_point: a payload (ground) has no level flight; use "
+                "--end-point folded_fall or mission.end_point = 'level_flight'"
+            )
         pullup = self.scenario.flight.pullup
-        if (
-            self.engine == "batch"
-            and self.end_point == MISSION_END_POINT
-            and (pullup.method != "RK45")
-        ):
+        if self.engine == "batch" and mission and pullup.method != "RK45":
             raise CampaignError(
                 f"flight.pullup.method: the batch engine is RK45 only (scenario asks "
                 f"{pullup.method}); use --engine scipy"

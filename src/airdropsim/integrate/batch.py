@@ -32,13 +32,13 @@ Method
   (``integrate/phases.py`` evaluates the same compiled function inside ``solve_ivp``).
 
 Per-sample status (:data:`STATUS_NAMES`): 0 ground contact, 1 ``t_end`` reached, 2
-failure, 3 ``max_steps`` exceeded, 4 the release watch fired (below), 5 the stop event
-fired.  A failure is a
-step-size underflow, a non-finite initial derivative, or an accepted state that is
-non-finite or exceeds ``blowup`` (2e6, as ``solve.integrate``).  A trial step with a
-non-finite error is rejected with the smallest factor, as scipy does, so a sample that
-stays NaN fails by underflow after a few dozen cheap rejections; an exception inside a
-right-hand side (e.g. a singular mass matrix) counts as NaN.  Only that sample stops.
+failure, 3 ``max_steps`` (or ``max_nfev``) exceeded, 4 the release watch fired
+(below), 5 the stop event fired.  A failure is a step-size underflow, a non-finite
+initial derivative, or an accepted state that is non-finite or exceeds ``blowup``
+(2e6, as ``solve.integrate``).  A trial step with a non-finite error is rejected with
+the smallest factor, as scipy does, so a sample that stays NaN fails by underflow after
+a few dozen cheap rejections; an exception inside a right-hand side (e.g. a singular
+mass matrix) counts as NaN.  Only that sample stops.
 
 Model dispatch
 --------------
@@ -61,7 +61,8 @@ Release watch (optional)
     order of the ``W_*`` constants) every output row is tested against the paper's
     release criteria (``|pitch - hanging| < pitch_max``, ``vx < vx_max``,
     ``|vz| <= vz_max``, ``dr_min <= descent_rate <= dr_max``, held for ``dwell``), on the
-    UAV mass centre's ground velocity and the Z-Y-X output pitch, as
+    UAV mass centre's ground velocity (relative to the air at the UAV with ``W_AIR``,
+    ``release.velocity_frame = "air"``) and the Z-Y-X output pitch, as
     ``analysis/release.py`` evaluates them.  The first row at which they hold stops the
     sample with status 4: ``t_final`` is that row's time, ``y_final`` its state, and the
     rows up to it are filled.  The watch is only a stopping rule: every threshold is
@@ -349,7 +350,8 @@ def event_value(event_id, model_id, t, y, p, wp, tt0, tdt, table, ev, dcm):
     ``EVENT_RELEASE``: the smallest margin of the release criteria of descent model
     ``model_id`` (as ``analysis/release.py``: deg and m/s, >= 0 when all hold), with
     ``ev`` = (pitch_max, hanging pitch, vx_max, vz_max, descent_rate_min,
-    descent_rate_max).  ``EVENT_LINE_STRETCH``: ``pack.line_margin`` (m).
+    descent_rate_max, air) -- ``air`` 1.0: speeds relative to the air at the UAV.
+    ``EVENT_LINE_STRETCH``: ``pack.line_margin`` (m).
     ``EVENT_LEVEL``: the level-flight margin ``min(level_gamma - |gamma|,
     level_rate - |q|, t - t_engage)`` of the flight model (deg, deg/s, s; >= 0 when
     level), with ``ev = (level_gamma, level_rate,
@@ -588,6 +590,7 @@ def _integrate_one(
     atol,
     max_step,
     max_steps,
+    max_nfev,
     blowup,
     t_grid,
     y_grid,
@@ -669,7 +672,7 @@ def _integrate_one(
         if t >= t_end:
             y_final[:] = y
             return t, STATUS_T_END, nfev, n_steps, n_rejected, i_grid
-        if n_steps >= max_steps:
+        if n_steps >= max_steps or nfev >= max_nfev:
             y_final[:] = y
             return t, STATUS_MAX_STEPS, nfev, n_steps, n_rejected, i_grid
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
@@ -826,6 +829,7 @@ def _run_sample(
     atol,
     max_step,
     max_steps,
+    max_nfevs,
     blowup,
     t_grid,
     y_grid,
@@ -859,6 +863,7 @@ def _run_sample(
         atol,
         max_step,
         max_steps,
+        max_nfevs[j],
         blowup,
         t_grid,
         y_grid[j],
@@ -894,6 +899,7 @@ def _integrate_parallel(
     atol,
     max_step,
     max_steps,
+    max_nfevs,
     blowup,
     t_grid,
     y_grid,
@@ -928,6 +934,7 @@ def _integrate_parallel(
             atol,
             max_step,
             max_steps,
+            max_nfevs,
             blowup,
             t_grid,
             y_grid,
@@ -963,6 +970,7 @@ def _integrate_serial(
     atol,
     max_step,
     max_steps,
+    max_nfevs,
     blowup,
     t_grid,
     y_grid,
@@ -997,6 +1005,7 @@ def _integrate_serial(
             atol,
             max_step,
             max_steps,
+            max_nfevs,
             blowup,
             t_grid,
             y_grid,
@@ -1109,6 +1118,7 @@ def integrate_batch(
     output_dt: float | None = None,
     *,
     max_steps: int = 100_000,
+    max_nfev: int | np.ndarray | None = None,
     blowup: float = BLOWUP,
     threads: int | None = None,
     release_watch: np.ndarray | None = None,
@@ -1142,6 +1152,9 @@ def integrate_batch(
         ``solve.integrate``), filled by dense output; ``None``: no grid.
     max_steps
         Accepted steps per sample before it stops with ``STATUS_MAX_STEPS``.
+    max_nfev
+        Right-hand-side evaluations per sample (a scalar or one per sample; default no
+        limit) after which it stops with ``STATUS_MAX_STEPS`` at the next step end.
     blowup
         A state magnitude above this (or a non-finite state) is ``STATUS_FAILED``.
     threads
@@ -1243,6 +1256,10 @@ def integrate_batch(
     y_final = np.empty((n, state_size))
     status = np.empty(n, dtype=np.int64)
     nfev = np.empty(n, dtype=np.int64)
+    big = np.iinfo(np.int64).max
+    max_nfevs = np.ascontiguousarray(
+        np.broadcast_to(np.asarray(big if max_nfev is None else max_nfev, dtype=np.int64), (n,))
+    )
     n_steps = np.empty(n, dtype=np.int64)
     n_rejected = np.empty(n, dtype=np.int64)
     n_grid = np.empty(n, dtype=np.int64)
@@ -1271,6 +1288,7 @@ def integrate_batch(
                 float(atol),
                 float(max_step),
                 int(max_steps),
+                max_nfevs,
                 float(blowup),
                 t_grid,
                 y_grid,

@@ -14,10 +14,12 @@ Two engines integrate the segments (``run_mission(engine=...)``): ``scipy``
 (``scipy.integrate.solve_ivp``, any method; the reference) and ``batch``, the compiled
 Dormand-Prince RK45 of ``integrate/batch.py`` with the same compiled event functions
 (``batch.event_value``); ``auto`` (the default) takes ``batch`` when
-``integrator.method`` and ``flight.pullup.method`` are RK45.  Both take the same RK45
-steps; each locates the events on its own fourth-order dense output.  With ``batch``
-the drifting canopy after the cut is integrated once, after the UAV's flight, on the
-flight segments' row times (it does not act on the UAV).
+``integrator.method`` and ``flight.pullup.method`` are RK45.  Up to the cut both take
+the same RK45 steps; each locates the events on its own fourth-order dense output.
+After the cut ``scipy`` integrates the drifting canopy in the same system as the UAV
+(its error norm, hence its steps, differ slightly), while ``batch`` integrates it once,
+after the UAV's flight, on the flight segments' row times (it does not act on the UAV).
+Both keep ``integrator.max_rhs_evaluations`` over the whole mission.
 
 Dynamics of each phase
 ----------------------
@@ -91,6 +93,7 @@ from airdropsim.integrate.batch import (
     STATUS_FAILED,
     STATUS_GROUND,
     STATUS_MAX_STEPS,
+    STATUS_T_END,
     event_value,
     integrate_batch,
     level_event_params,
@@ -140,6 +143,8 @@ __all__ = [
     "line_stretch_handoff",
     "line_stretch_state",
     "multibody_state",
+    "RELEASE_NOT_HELD",
+    "no_level_flight_reason",
     "resolve_engine",
     "run_mission",
     "uav_at_cut",
@@ -799,7 +804,6 @@ class _Machine:
                 event_id, ev = events[0][1].batch_event
                 kw = {"event": event_id, "event_direction": events[0][2], "event_params": ev}
             grid = self.grid(t0, t_stop, output_dt)
-            left = max(1, (self.budget.limit - self.budget.calls) // 6)
             r = integrate_batch(
                 name,
                 y0[None, :size],
@@ -809,7 +813,8 @@ class _Machine:
                 t_stop,
                 turbulence=self.turb,
                 t_grid=grid if grid.size else None,
-                max_steps=left,
+                max_steps=self.budget.limit,
+                max_nfev=max(1, self.budget.limit - self.budget.calls),
                 threads=1,
                 **opts,
                 **kw,
@@ -817,7 +822,7 @@ class _Machine:
             self.nfev += int(r.nfev[0])
             self.budget.calls += int(r.nfev[0])
             status = int(r.status[0])
-            if status == STATUS_MAX_STEPS:
+            if status == STATUS_MAX_STEPS or self.budget.calls > self.budget.limit:
                 raise SimulationError(
                     f"step limit: {self.budget.limit} right-hand-side evaluations spent by "
                     f"t = {r.t_final[0]:.4g} s (raise integrator.max_rhs_evaluations)"
@@ -874,6 +879,11 @@ class _Machine:
             t_grid=t_all,
             threads=1,
         )
+        self.nfev += int(r.nfev[0])
+        if int(r.status[0]) not in (STATUS_GROUND, STATUS_T_END):
+            raise SimulationError(
+                f"integration failed for the released canopy at t = {r.t_final[0]:.4g} s"
+            )
         t_rows, y_rows = r.rows(0)
         rows = np.empty((len(t_all), y0.shape[0]))
         k = len(t_rows)
@@ -1003,8 +1013,8 @@ def run_mission(
         Integrator of every segment: ``scipy.integrate.solve_ivp`` (the reference, any
         method), or the compiled Dormand-Prince RK45 of ``integrate/batch.py`` with the
         same events (``batch``; ``auto`` picks it when both solver methods are RK45).
-        Both take the same RK45 steps; the events are located on each one's own dense
-        output.
+        Up to the cut both take the same RK45 steps; the events are located on each
+        one's own dense output (module docstring).
 
     Raises
     ------
@@ -1235,6 +1245,17 @@ def _run_phases(m: _Machine, s: Scenario, model: str, p: np.ndarray) -> str:
     return _fly(m, s, flight, t, np.concatenate([flight.y0, r_can, v_can]))
 
 
+#: Why there is no release when ``mission.t_end`` comes first (both engines say it).
+RELEASE_NOT_HELD = "the release criteria did not hold for release.dwell before mission.t_end"
+
+
+def no_level_flight_reason(duration: float, t_limit: float, by_limit: bool) -> str:
+    """Why there is no verified level flight (both engines say it)."""
+    if by_limit:
+        return f"no verified level flight before mission.t_end = {t_limit:g} s"
+    return f"no level flight within flight.pullup.duration = {duration:g} s"
+
+
 #: Most "criteria met, then lost within the dwell" cycles before a run is declared stuck.
 _MAX_WATCH_CYCLES = 1000
 
@@ -1254,11 +1275,12 @@ def _descend_to_release(m: _Machine, s: Scenario, model: str, p_main, t, y):
                 m.events["release_reason"] = "ground contact before the release criteria held"
                 return None
             if reason != "criteria_met":
-                m.events["release_reason"] = "release criteria never held before mission.t_end"
+                m.events["release_reason"] = RELEASE_NOT_HELD
                 m.events["stop_reason"] = "t_end"
                 return None
         t_met = t
         if dwell > 0:
+            clipped = t + dwell > m.t_limit  # mission.t_end comes first: not verified
             reason, t, y = m.run(
                 "descent", model, None, p_main, t, y, t + dwell, [("criteria_lost", g, -1)]
             )
@@ -1268,6 +1290,10 @@ def _descend_to_release(m: _Machine, s: Scenario, model: str, p_main, t, y):
             if reason == "criteria_lost":
                 searching = True  # wait until they hold again (never re-enter at once)
                 continue
+            if clipped:
+                m.events["release_reason"] = RELEASE_NOT_HELD
+                m.events["stop_reason"] = "t_end"
+                return None
         m.events["criteria_met"] = {"t": t_met, "t_verified": t, "dwell": dwell}
         return t, y
     raise SimulationError(f"the release criteria were lost {_MAX_WATCH_CYCLES} times")
@@ -1313,12 +1339,13 @@ def _fly(m: _Machine, s: Scenario, flight: FlightPhase, t: float, y: np.ndarray)
             if reason == "ground":
                 return _impact(m, t)
             if reason != "level":
-                m.events["pullup_reason"] = (
-                    f"no level flight within flight.pullup.duration = {pu.duration:g} s"
+                m.events["pullup_reason"] = no_level_flight_reason(
+                    pu.duration, m.t_limit, t_horizon > m.t_limit
                 )
                 return "no_level_flight"
         t_level = t
         if pu.level_dwell > 0:
+            clipped = t + pu.level_dwell > m.t_limit
             reason, t, y = m.run(
                 "level_flight",
                 "flight",
@@ -1337,6 +1364,10 @@ def _fly(m: _Machine, s: Scenario, flight: FlightPhase, t: float, y: np.ndarray)
                 m.segments[-1].phase = "pull_up"  # not level after all
                 searching = True
                 continue
+            if clipped:
+                m.segments[-1].phase = "pull_up"  # not verified
+                m.events["pullup_reason"] = no_level_flight_reason(pu.duration, m.t_limit, True)
+                return "no_level_flight"
         break
     else:
         raise SimulationError(f"level flight was lost {_MAX_WATCH_CYCLES} times")
