@@ -212,6 +212,12 @@ def test_mission_campaign_is_reproducible_across_workers(tmp_path):
     assert np.array_equal(cols["end_x"][ok], cols["level_x"][ok])
     assert np.all(cols["level_y"][ok] > 0)
     assert "level-flight point" in sm["success_definition"]
+    pu = sm["pullup"]
+    assert pu["samples"] == ok.sum()  # no pull-up limit broken here
+    loss = cols["altitude_loss"][ok]
+    assert pu["altitude_loss"]["max"] == loss.max() and pu["altitude_loss"]["min"] == loss.min()
+    assert pu["altitude_loss"]["median"] == pytest.approx(np.median(loss), rel=1e-12)
+    assert 1.0 < pu["peak_load_factor"]["median"] <= s.flight.pullup.load_factor_limit
 
 
 def test_mission_campaign_cli_and_simulate_sample_reproduce_a_row(tmp_path):
@@ -221,7 +227,7 @@ def test_mission_campaign_cli_and_simulate_sample_reproduce_a_row(tmp_path):
         "--seed", "4", "--workers", "1", "--out", str(out),
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    assert "level-flight point" in proc.stdout
+    assert "level-flight point" in proc.stdout and "pull-up (" in proc.stdout
     summary = json.loads((out / "summary.json").read_text())
     assert summary["end_point"] == "level_flight" and summary["samples"] == 6
     assert_png(out / "dispersion.png")

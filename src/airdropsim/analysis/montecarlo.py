@@ -784,8 +784,40 @@ def summarize(
             "probability": s_rel / n_rel if n_rel else math.nan,
             "wilson_95": [lo_r, hi_r],
         },
+        "pullup": _pullup_statistics(cols) if mission else None,
         "units": {"length": "m", "time": "s", "angle": "deg"},
     }
+
+
+def _pullup_statistics(cols: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Spread of the pull-up over the samples that reached level flight (mission).
+
+    Those are the ``ok`` samples and the ``pullup_limit`` ones (level flight reached,
+    a limit broken on the way).  Percentiles by linear interpolation; NaN when none.
+    """
+    failure = np.asarray(cols["failure"])
+    level = (failure == "") | (failure == "pullup_limit")
+    out: dict[str, Any] = {"samples": int(level.sum())}
+    for key, name in (
+        ("altitude_loss", "altitude_loss"),
+        ("pullup_peak_load_factor", "peak_load_factor"),
+        ("pullup_min_height", "min_height"),
+        ("pullup_max_alpha", "max_alpha"),
+    ):
+        v = np.asarray(cols[key], dtype=float)[level]
+        v = v[np.isfinite(v)]
+        if v.size == 0:
+            out[name] = dict.fromkeys(("min", "p5", "median", "p95", "max"), math.nan)
+            continue
+        p5, med, p95 = np.percentile(v, [5, 50, 95])
+        out[name] = {
+            "min": float(v.min()),
+            "p5": float(p5),
+            "median": float(med),
+            "p95": float(p95),
+            "max": float(v.max()),
+        }
+    return out
 
 
 # ------------------------------------------------------------------------ executors

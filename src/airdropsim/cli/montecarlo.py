@@ -193,6 +193,15 @@ def montecarlo(
         f"{_f(sm['nominal'].get('end_x'))} m, z = {_f(sm['nominal'].get('end_z'))} m",
         markup=False,
     )
+    pu = sm.get("pullup")
+    if pu and pu["samples"]:
+        al, n, mh = pu["altitude_loss"], pu["peak_load_factor"], pu["min_height"]
+        console.print(
+            f"pull-up ({pu['samples']} reached level flight): altitude loss median "
+            f"{_f(al['median'])} m, 95 % {_f(al['p95'])} m; peak load factor median "
+            f"{_f(n['median'])}, max {_f(n['max'])}; lowest height min {_f(mh['min'])} m",
+            markup=False,
+        )
     failures = {k: v for k, v in sm["failures"].items() if v}
     if failures:
         console.print(
