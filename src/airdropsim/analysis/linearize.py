@@ -54,7 +54,7 @@ from airdropsim.models import layout as L
 from airdropsim.models import multibody
 from airdropsim.models.params import pack_params
 from airdropsim.models.system import no_turbulence
-from airdropsim.physics.rotation import quat_from_pitch_yaw_roll
+from airdropsim.physics.rotation import quat_from_pitch_yaw_roll, quat_multiply
 from airdropsim.physics.wind import pack_wind_params
 from airdropsim.scenario.schema import Scenario
 
@@ -91,19 +91,6 @@ def _quat_exp(theta: np.ndarray) -> np.ndarray:
     return np.concatenate([[math.cos(0.5 * a)], math.sin(0.5 * a) * theta / a])
 
 
-def _quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    a1, b1, c1, d1 = p
-    a2, b2, c2, d2 = q
-    return np.array(
-        [
-            a1 * a2 - b1 * b2 - c1 * c2 - d1 * d2,
-            a1 * b2 + b1 * a2 + c1 * d2 - d1 * c2,
-            a1 * c2 - b1 * d2 + c1 * a2 + d1 * b2,
-            a1 * d2 + b1 * c2 - c1 * b2 + d1 * a2,
-        ]
-    )
-
-
 def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
@@ -122,9 +109,9 @@ def _jr_inv(theta: np.ndarray) -> np.ndarray:
 def from_reduced(x: np.ndarray, y_eq: np.ndarray) -> np.ndarray:
     """Full multibody state of the minimal coordinates ``x`` about ``y_eq``."""
     y = y_eq.copy()
-    y[L.S_Q_UAV : L.S_Q_UAV + 4] = _quat_mul(y_eq[L.S_Q_UAV : L.S_Q_UAV + 4], _quat_exp(x[0:3]))
+    y[L.S_Q_UAV : L.S_Q_UAV + 4] = quat_multiply(y_eq[L.S_Q_UAV : L.S_Q_UAV + 4], _quat_exp(x[0:3]))
     y[L.S_BEARING_ANGLE] = y_eq[L.S_BEARING_ANGLE] + x[3]
-    y[L.S_Q_CHUTE : L.S_Q_CHUTE + 4] = _quat_mul(
+    y[L.S_Q_CHUTE : L.S_Q_CHUTE + 4] = quat_multiply(
         y_eq[L.S_Q_CHUTE : L.S_Q_CHUTE + 4], _quat_exp(x[4:7])
     )
     y[L.S_SPEEDS : L.S_SPEEDS + 10] = y_eq[L.S_SPEEDS : L.S_SPEEDS + 10] + x[7:17]

@@ -43,6 +43,12 @@ from airdropsim.report.paper_study import write_paper_report
 from airdropsim.scenario.load import example_toml
 
 
+def _cell(row: dict, key: str, fmt: str = "{:.2f}") -> str:
+    """A table cell: ``row[key]`` formatted, or ``-`` when missing."""
+    v = row.get(key)
+    return "-" if v is None else fmt.format(v)
+
+
 @app.command()
 @guarded
 def example(scenario: ScenarioArg = None, set_: SetOpt = None) -> None:
@@ -284,20 +290,15 @@ def sweep(
     ):
         table.add_column(col, justify="right")
     for r in result.rows:
-
-        def f(key, fmt="{:.2f}", r=r):
-            v = r.get(key)
-            return "-" if v is None else fmt.format(v)
-
         table.add_row(
-            f("horizontal_speed", "{:g}"),
-            f("diameter", "{:g}"),
-            f("stabilization_time"),
-            f("stabilization_drop", "{:.1f}"),
-            f("stabilization_x", "{:.1f}"),
-            f("release_t"),
-            f("release_x", "{:.1f}"),
-            f("release_drop", "{:.1f}"),
+            _cell(r, "horizontal_speed", "{:g}"),
+            _cell(r, "diameter", "{:g}"),
+            _cell(r, "stabilization_time"),
+            _cell(r, "stabilization_drop", "{:.1f}"),
+            _cell(r, "stabilization_x", "{:.1f}"),
+            _cell(r, "release_t"),
+            _cell(r, "release_x", "{:.1f}"),
+            _cell(r, "release_drop", "{:.1f}"),
             "yes" if r.get("extreme_regime") else "",
         )
     console.print(table)
@@ -356,21 +357,16 @@ def compare(
     ):
         table.add_column(col, justify="right")
     for r in result.rows:
-
-        def f(key, fmt="{:.2f}", r=r):
-            v = r.get(key)
-            return "-" if v is None else fmt.format(v)
-
         table.add_row(
             r["model"],
             r["point"],
-            f("t"),
-            f("x"),
-            f("dx"),
-            f("dx_percent", "{:+.1f}"),
-            f("drop"),
-            f("ddrop"),
-            f("ddrop_percent", "{:+.1f}"),
+            _cell(r, "t"),
+            _cell(r, "x"),
+            _cell(r, "dx"),
+            _cell(r, "dx_percent", "{:+.1f}"),
+            _cell(r, "drop"),
+            _cell(r, "ddrop"),
+            _cell(r, "ddrop_percent", "{:+.1f}"),
         )
     console.print(table)
     for p in paths.values():

@@ -119,6 +119,7 @@ from airdropsim.physics.rotation import (
     dcm_to_pitch_yaw_roll,
     quat_from_pitch_yaw_roll,
     quat_to_dcm,
+    quat_to_dcm_many,
 )
 from airdropsim.physics.wind import wind_at
 from airdropsim.results.trajectory import Trajectory
@@ -724,11 +725,7 @@ class _Machine:
             g.direction = direction
             funcs.append(g)
         t_stop = min(t_stop, self.t_limit)
-        dt = self.ig.output_dt if output_dt is None else output_dt
-        k0 = math.floor(t0 / dt + 1e-9) + 1
-        k1 = math.ceil(t_stop / dt - 1e-9) - 1
-        grid = dt * np.arange(k0, k1 + 1) if k1 >= k0 else np.empty(0)
-        grid = grid[(grid > t0 + 1e-12) & (grid < t_stop - 1e-12)]
+        grid = self.grid(t0, t_stop, output_dt)
         ts, ys = [t0], [np.array(y0, dtype=float)]
         reason, t_end, y_end = "t_stop", t_stop, np.array(y0, dtype=float)
         if t_stop > t0:
@@ -1464,33 +1461,16 @@ def _records(m: _Machine, traj: Trajectory) -> list[PhaseRecord]:
     return records
 
 
-def _dcm_many(q: np.ndarray) -> np.ndarray:
-    """Direction cosines (n, 3, 3) of quaternions (n, 4), as ``rotation.quat_to_dcm``."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    a, b, c, d = q.T
-    out = np.empty((len(q), 3, 3))
-    out[:, 0, 0] = a * a + b * b - c * c - d * d
-    out[:, 0, 1] = 2.0 * (b * c - a * d)
-    out[:, 0, 2] = 2.0 * (a * c + b * d)
-    out[:, 1, 0] = 2.0 * (a * d + b * c)
-    out[:, 1, 1] = a * a - b * b + c * c - d * d
-    out[:, 1, 2] = 2.0 * (c * d - a * b)
-    out[:, 2, 0] = 2.0 * (b * d - a * c)
-    out[:, 2, 1] = 2.0 * (a * b + c * d)
-    out[:, 2, 2] = a * a - b * b - c * c + d * d
-    return out
-
-
 def _uav_arrays(seg: _Segment):
     """``(n_state, r, dcm, v_ground, w_body)`` of the UAV on every row of a segment."""
     y, p, kind = seg.y, seg.p, seg.kind
     if kind == "flight":
         f = seg.flight.module
-        dcm = _dcm_many(y[:, f.F_Q : f.F_Q + 4])
+        dcm = quat_to_dcm_many(y[:, f.F_Q : f.F_Q + 4])
         v = np.einsum("nij,nj->ni", dcm, y[:, f.F_V : f.F_V + 3])
         return seg.flight.size, y[:, f.F_R : f.F_R + 3], dcm, v, y[:, f.F_W : f.F_W + 3]
     if kind == "multibody":
-        dcm = _dcm_many(y[:, L.S_Q_UAV : L.S_Q_UAV + 4])
+        dcm = quat_to_dcm_many(y[:, L.S_Q_UAV : L.S_Q_UAV + 4])
         v = np.einsum("nij,nj->ni", dcm, y[:, L.S_V_UAV : L.S_V_UAV + 3])
         r = y[:, L.S_R_UAV : L.S_R_UAV + 3]
         return L.MULTIBODY_STATE_SIZE, r, dcm, v, y[:, L.S_W_UAV : L.S_W_UAV + 3]
@@ -1504,7 +1484,7 @@ def _uav_arrays(seg: _Segment):
             y[:, L.M_V : L.M_V + 3],
             np.zeros((len(y), 3)),
         )
-    dcm = _dcm_many(y[:, L.R_Q : L.R_Q + 4])
+    dcm = quat_to_dcm_many(y[:, L.R_Q : L.R_Q + 4])
     x_u = p[L.P_RB_X_UAV]
     w = y[:, L.R_W : L.R_W + 3]
     vb = y[:, L.R_V : L.R_V + 3] + np.cross(w, np.array([x_u, 0.0, 0.0]))

@@ -42,6 +42,7 @@ import numpy as np
 
 from airdropsim.integrate.solve import RawSolution, integrate
 from airdropsim.models import layout as L
+from airdropsim.physics.rotation import quat_to_dcm_many
 from airdropsim.physics.wind import wind_at
 from airdropsim.scenario.schema import Scenario
 
@@ -95,27 +96,6 @@ def uav_only_params(p: np.ndarray) -> np.ndarray:
     return q[0] if one else q
 
 
-def _dcms(quats: np.ndarray) -> np.ndarray:
-    """Direction cosines (n, 3, 3) of quaternions (n, 4): ``rotation.quat_to_dcm``, vectorised.
-
-    The same operations in the same order, so the same bits.
-    """
-    e = np.asarray(quats, dtype=float)
-    nrm = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1] + e[:, 2] * e[:, 2] + e[:, 3] * e[:, 3])
-    a, b, c, d = e[:, 0] / nrm, e[:, 1] / nrm, e[:, 2] / nrm, e[:, 3] / nrm
-    out = np.empty((e.shape[0], 3, 3))
-    out[:, 0, 0] = a * a + b * b - c * c - d * d
-    out[:, 0, 1] = 2.0 * (b * c - a * d)
-    out[:, 0, 2] = 2.0 * (a * c + b * d)
-    out[:, 1, 0] = 2.0 * (a * d + b * c)
-    out[:, 1, 1] = a * a - b * b + c * c - d * d
-    out[:, 1, 2] = 2.0 * (c * d - a * b)
-    out[:, 2, 0] = 2.0 * (b * d - a * c)
-    out[:, 2, 1] = 2.0 * (a * b + c * d)
-    out[:, 2, 2] = a * a - b * b - c * c + d * d
-    return out
-
-
 def cut_state(descent_model: str, y: np.ndarray, p: np.ndarray) -> np.ndarray:
     """States (n, fall size) of the folded UAV at the cut, from descent states (n, size).
 
@@ -135,7 +115,7 @@ def cut_state(descent_model: str, y: np.ndarray, p: np.ndarray) -> np.ndarray:
         return out
     if descent_model != "rigid":
         raise ValueError(f"unknown descent model {descent_model!r}")
-    dcm = _dcms(y[:, L.R_Q : L.R_Q + 4])
+    dcm = quat_to_dcm_many(y[:, L.R_Q : L.R_Q + 4])
     x_u = p[:, L.P_RB_X_UAV]
     w = y[:, L.R_W : L.R_W + 3]
     out[:, L.R_R_CM : L.R_R_CM + 3] = y[:, L.R_R_CM : L.R_R_CM + 3] + x_u[:, None] * dcm[:, :, 0]
@@ -180,7 +160,7 @@ def uav_state(model: str, y: np.ndarray, p: np.ndarray) -> dict[str, np.ndarray]
             r = None
         else:
             raise ValueError(f"unknown model {model!r}")
-        dcm = _dcms(q)
+        dcm = quat_to_dcm_many(q)
         if r is None:
             r = y[:, L.R_R_CM : L.R_R_CM + 3] + p[:, L.P_RB_X_UAV][:, None] * dcm[:, :, 0]
         v = np.einsum("nij,nj->ni", dcm, vb)

@@ -32,6 +32,27 @@ def quat_to_dcm(e, out):
     out[2, 2] = a * a - b * b - c * c + d * d
 
 
+def quat_to_dcm_many(quats):
+    """Direction cosines (n, 3, 3) of quaternions (n, 4): :func:`quat_to_dcm`, vectorised.
+
+    The same operations in the same order, so the same bits.
+    """
+    e = np.asarray(quats, dtype=float)
+    nrm = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1] + e[:, 2] * e[:, 2] + e[:, 3] * e[:, 3])
+    a, b, c, d = e[:, 0] / nrm, e[:, 1] / nrm, e[:, 2] / nrm, e[:, 3] / nrm
+    out = np.empty((e.shape[0], 3, 3))
+    out[:, 0, 0] = a * a + b * b - c * c - d * d
+    out[:, 0, 1] = 2.0 * (b * c - a * d)
+    out[:, 0, 2] = 2.0 * (a * c + b * d)
+    out[:, 1, 0] = 2.0 * (a * d + b * c)
+    out[:, 1, 1] = a * a - b * b + c * c - d * d
+    out[:, 1, 2] = 2.0 * (c * d - a * b)
+    out[:, 2, 0] = 2.0 * (b * d - a * c)
+    out[:, 2, 1] = 2.0 * (a * b + c * d)
+    out[:, 2, 2] = a * a - b * b - c * c + d * d
+    return out
+
+
 @numba.njit(cache=True, nogil=True)
 def quat_rate(e, w, out):
     """``out = G(e) w``: quaternion derivative for body-axis angular velocity ``w``."""
