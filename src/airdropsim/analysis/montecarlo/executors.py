@@ -21,9 +21,11 @@ Bounded resources (:func:`plan_workers`)
 
 from __future__ import annotations
 
+import gc
 import os
 from abc import ABC, abstractmethod
 from collections.abc import Iterator
+from contextlib import contextmanager
 
 from airdropsim.analysis.montecarlo.chunks import CampaignError, ChunkTask, run_chunk
 
@@ -77,8 +79,25 @@ class _InProcess(_Executor):
         self.threads = threads
 
     def run(self, tasks):
-        for t in tasks:
-            yield t, run_chunk(t, self.threads)
+        with _long_lived_frozen():
+            for t in tasks:
+                yield t, run_chunk(t, self.threads)
+
+
+@contextmanager
+def _long_lived_frozen():
+    """Keep the objects alive now (modules, compiled kernels, the scenario: about 10^5
+    of them) out of the cyclic collector's full passes while a campaign runs.
+
+    A full pass over them takes 0.1-0.3 s on the project's machine and comes every one
+    to two thousand samples; frozen (``gc.freeze``), a pass visits only what the
+    campaign made.  Nothing frozen is freed meanwhile; ``gc.unfreeze`` returns them.
+    """
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def _pool_chunk(task: ChunkTask) -> tuple[ChunkTask, dict]:
@@ -105,6 +124,7 @@ def _worker_start(parent: int) -> None:
             pass
     if os.getppid() != parent:  # the driver died before the request took effect
         os._exit(1)
+    gc.freeze()  # the imported modules live as long as the worker (_long_lived_frozen)
 
 
 class _Pool(_Executor):
