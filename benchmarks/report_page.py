@@ -6,20 +6,29 @@ folder, or takes an existing campaign folder (``--folder``), writes its ``report
 and prints:
 
 * the page size (the issue's bound: 5 MB) and the time to build it;
-* the time to open it in headless Debian Chromium from disk with the network off, until
-  every plot has drawn (``<body data-plots="ready">``), over ``--opens`` openings each
-  in a fresh browser (a cold start: plotly compiled again every time), with the page's
-  own split: unpacking the inlined plotly, running it, drawing the plots.
+* for each of ``--opens`` openings, each in a fresh headless Debian Chromium (a cold
+  start: plotly compiled again every time), from disk with the network off, the load
+  average then and the page's own clock (``performance.now()``, from the start of the
+  navigation):
+
+  - **first view drawn**: every plot that meets the first window (1280 x 900 px) has
+    drawn and a frame has been painted after it; the page is usable (the opening time,
+    the issue's bound: 3 s);
+  - **all drawn**: every plot of the page has drawn (``<body data-plots="ready">``);
+    the plots below the window draw one at a time while the browser is idle;
+  - the split: plotly unpacked, plotly run (compiled and executed), and the CPU time
+    the browser's processes spent on the opening (less sensitive to the load).
 
     python benchmarks/report_page.py [--samples 10000] [--folder DIR] [--opens 5]
 
-The machine's load average is printed first: other processes on the same cores lengthen
-the opening (the issue's bound: 3 s).
+Other processes on the same cores lengthen the opening: the load average is printed with
+each opening.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import sys
@@ -64,28 +73,57 @@ def main() -> None:
 
         from tests.reference.browser import Browser
 
-        opens, splits = [], []
-        for _ in range(args.opens):
+        rows = []
+        for k in range(args.opens):
             b = Browser()
             try:
-                opens.append(b.open(page))
+                load = os.getloadavg()[0]
+                cpu = _cpu(b.driver.service.process.pid)
+                wall = b.open(page)
+                cpu = _cpu(b.driver.service.process.pid) - cpu
                 errors = b.console_errors()
-                if errors or b.state() != "ready":
+                if errors or b.state() != "ready" or b.undrawn_plots():
                     raise SystemExit(f"the page failed to draw: {b.state()} {errors}")
-                splits.append(b.driver.execute_script("return window.airdropsimTiming"))
+                sp = b.driver.execute_script("return window.airdropsimTiming")
             finally:
                 b.close()
-        for k, (dt, sp) in enumerate(zip(opens, splits, strict=True)):
+            # a page that draws every plot at once (before the first view was timed)
+            first, drawn = sp.get("firstView", sp["drawn"]) / 1e3, sp["drawn"] / 1e3
+            rows.append((first, drawn))
             print(
-                f"open {k + 1}: {dt:.2f} s to every plot drawn (page: plotly unpacked "
-                f"{(sp['unpacked'] - sp['start']) / 1e3:.2f} s, run "
-                f"{(sp['plotly'] - sp['unpacked']) / 1e3:.2f} s, plots drawn "
-                f"{(sp['drawn'] - sp['plotly']) / 1e3:.2f} s)"
+                f"open {k + 1} (load {load:.2f}): first view drawn {first:.2f} s, all drawn "
+                f"{drawn:.2f} s (plotly unpacked {sp['unpacked'] / 1e3:.2f} s, run "
+                f"{(sp['plotly'] - sp['unpacked']) / 1e3:.2f} s; ready seen after "
+                f"{wall:.2f} s; browser CPU {cpu:.2f} s)"
             )
-        print(
-            f"opening: median {statistics.median(opens):.2f} s, best {min(opens):.2f} s, "
-            f"worst {max(opens):.2f} s (bound 3 s); load average now {os.getloadavg()[0]:.2f}"
-        )
+        for name, i in (("first view drawn", 0), ("all drawn", 1)):
+            t = [r[i] for r in rows]
+            print(
+                f"{name}: median {statistics.median(t):.2f} s, best {min(t):.2f} s, "
+                f"worst {max(t):.2f} s"
+            )
+        print(f"bound 3 s to the first view; load average now {os.getloadavg()[0]:.2f}")
+
+
+def _cpu(root: int) -> float:
+    """CPU seconds (user + system) of the process ``root`` and all its descendants so far
+    (Linux ``/proc``; NaN elsewhere)."""
+    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+    stats: dict[int, tuple[int, float]] = {}
+    for d in Path("/proc").glob("[0-9]*"):
+        try:
+            fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        stats[int(d.name)] = (int(fields[1]), (int(fields[11]) + int(fields[12])) / tick)
+    if not stats:
+        return math.nan
+    tree, total = {root}, 0.0
+    for _ in range(8):  # chromedriver -> chromium -> its zygotes -> renderers
+        tree |= {pid for pid, (ppid, _) in stats.items() if ppid in tree}
+    for pid in tree:
+        total += stats.get(pid, (0, 0.0))[1]
+    return total
 
 
 if __name__ == "__main__":

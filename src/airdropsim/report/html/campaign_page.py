@@ -26,6 +26,10 @@ __all__ = ["campaign_page", "replay_command"]
 
 S = "summary.json"
 
+#: Above this many samples the end points are drawn by WebGL (``scattergl``): an SVG
+#: marker per point takes about 0.2 ms each to draw, WebGL a few ms in all.
+GL_POINTS = 2000
+
 #: Failing samples listed per cause on the page (all are in samples.csv).
 MAX_LISTED = 50
 
@@ -50,6 +54,7 @@ def _scatter(sec: Section, folder: Folder, cols, sm) -> None:
     inside = ok & (np.hypot(x - ref[0], z - ref[1]) <= tol)
     idx = cols["index"].astype(int)
     what = "level-flight point" if sm.get("end_point") == "level_flight" else "impact"
+    big = x.size > GL_POINTS
     data = []
     for mask, name, colour in (
         (inside, f"{what} within {tol:g} m", "#2ca02c"),
@@ -57,7 +62,7 @@ def _scatter(sec: Section, folder: Folder, cols, sm) -> None:
     ):
         data.append(
             {
-                "type": "scatter",
+                "type": "scattergl" if big else "scatter",
                 "mode": "markers",
                 "x": series(x[mask]),
                 "y": series(z[mask]),
@@ -65,9 +70,9 @@ def _scatter(sec: Section, folder: Folder, cols, sm) -> None:
                 "hovertemplate": "sample %{customdata}<br>x %{x} m<br>z %{y} m<extra></extra>",
                 "name": name,
                 "marker": {
-                    "size": 3 if x.size > 2000 else 6,
+                    "size": 3 if big else 6,
                     "color": colour,
-                    "opacity": 0.35 if x.size > 2000 else 0.6,
+                    "opacity": 0.35 if big else 0.6,
                 },
             }
         )

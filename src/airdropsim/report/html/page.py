@@ -74,35 +74,70 @@ dl.kv dd { margin: 0; }
 
 _BOOT = """
 (async function () {
+  // performance.now() counts from the start of the navigation
   const timing = { start: performance.now() };
-  const text = atob(document.getElementById('plotly-gz').textContent.trim());
-  const bytes = new Uint8Array(text.length);
-  for (let i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
+  const b64 = document.getElementById('plotly-gz').textContent.trim();
+  let bytes;
+  if (Uint8Array.fromBase64) bytes = Uint8Array.fromBase64(b64);
+  else {
+    const text = atob(b64);
+    bytes = new Uint8Array(text.length);
+    for (let i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
+  }
   const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream('gzip'));
-  const code = await new Response(stream).text();
+  const code = await new Response(stream).blob();
   timing.unpacked = performance.now();
-  const tag = document.createElement('script');
-  tag.textContent = code;
-  document.head.appendChild(tag);
+  const url = URL.createObjectURL(new Blob([code], { type: 'text/javascript' }));
+  await new Promise((ok, fail) => {  // a script file: compiled off the main thread
+    const tag = document.createElement('script');
+    tag.onload = ok;
+    tag.onerror = () => fail(new Error('plotly did not load'));
+    tag.src = url;
+    document.head.appendChild(tag);
+  });
+  URL.revokeObjectURL(url);
   timing.plotly = performance.now();
   const narrow = window.matchMedia('(max-width: 600px)').matches;
   const config = { responsive: true, displaylogo: false, displayModeBar: !narrow };
-  const jobs = [];
-  for (const el of document.querySelectorAll('script.fig-data')) {
-    const spec = JSON.parse(el.textContent);
+  const figs = Array.from(document.querySelectorAll('script.fig-data'), (el) => ({
+    el, div: document.getElementById(el.dataset.target), done: null }));
+  const draw = (f) => {  // once per plot
+    if (f.done) return f.done;
+    const spec = JSON.parse(f.el.textContent);
     if (narrow && spec.layout.legend) {  // a phone: the legend in a box of its own below
       spec.layout.legend = { ...spec.layout.legend, y: -0.3, yanchor: 'top' };
       spec.layout.margin = { ...spec.layout.margin, b: 230, l: 50, r: 10 };
     }
-    jobs.push(Plotly.newPlot(document.getElementById(el.dataset.target), spec.data,
-                             spec.layout, config));
+    f.done = Plotly.newPlot(f.div, spec.data, spec.layout, config);
+    return f.done;
+  };
+  const seen = (d) => {
+    const r = d.getBoundingClientRect();
+    return r.bottom > 0 && r.top < innerHeight && r.right > 0 && r.left < innerWidth;
+  };
+  const resize = () => document.querySelectorAll('.plot').forEach((d) => Plotly.Plots.resize(d));
+  // printing draws every plot first (a print is laid out at once, not scrolled into)
+  window.addEventListener('beforeprint', () => { figs.forEach(draw); resize(); });
+  window.addEventListener('afterprint', resize);
+  // the plots in the window first; then a frame is painted and the page is usable
+  await Promise.all(figs.filter((f) => seen(f.div)).map(draw));
+  await new Promise((ok) => requestAnimationFrame(() => setTimeout(ok, 0)));
+  timing.firstView = performance.now();
+  document.body.dataset.firstView = 'drawn';
+  // the others as they scroll into view, or one at a time when the browser is idle
+  const look = new IntersectionObserver((seenNow) => seenNow.forEach((e) => {
+    if (e.isIntersecting) draw(figs.find((f) => f.div === e.target));
+  }), { rootMargin: '300px' });
+  figs.forEach((f) => f.done || look.observe(f.div));
+  const idle = () => new Promise((ok) => (window.requestIdleCallback
+    ? requestIdleCallback(ok, { timeout: 250 }) : setTimeout(ok, 0)));
+  for (const f of figs) {
+    if (!f.done) await idle();
+    await draw(f);
   }
-  await Promise.all(jobs);
+  look.disconnect();
   timing.drawn = performance.now();
   window.airdropsimTiming = timing;
-  const resize = () => document.querySelectorAll('.plot').forEach((d) => Plotly.Plots.resize(d));
-  window.addEventListener('beforeprint', resize);
-  window.addEventListener('afterprint', resize);
   document.body.dataset.plots = 'ready';
 })().catch((err) => { document.body.dataset.plots = 'error'; console.error(err); });
 """
