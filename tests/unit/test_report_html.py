@@ -11,8 +11,9 @@ import re
 import pytest
 
 from airdropsim.report.html import NotAnOutputFolder, build_page, write_prediction_report
+from airdropsim.report.html.campaign_page import DENSITY_BINS, _bins, _density
 from airdropsim.report.html.folder import read_folder
-from airdropsim.report.html.page import Page, num
+from airdropsim.report.html.page import CARTESIAN_JS, Page, num
 from airdropsim.report.html.scenario_table import scenario_differences, scenario_unit
 from airdropsim.scenario.schema import Scenario
 
@@ -51,17 +52,32 @@ def test_a_folder_without_command_files_is_refused_in_one_line(tmp_path):
         read_folder(tmp_path / "missing")
 
 
-def test_plotly_is_inlined_once_and_unpacks_to_the_bundle():
-    from plotly.offline import get_plotlyjs
-
-    page = Page("t", "lead", kind="test")
-    page.section("s").figure([{"type": "scatter", "x": [0, 1], "y": [1, 2]}], {}, "a line")
-    text = page.render()
+def _bundle(text: str) -> bytes:
+    """The plotly JavaScript inlined in a page (unpacked)."""
     assert text.count('id="plotly-gz"') == 1
     assert "<script src=" not in text and "http://" not in text.split('id="plotly-gz"')[0]
     packed = re.search(r'id="plotly-gz"[^>]*>([^<]+)<', text).group(1)
-    assert gzip.decompress(base64.b64decode(packed)).decode() == get_plotlyjs()
+    return gzip.decompress(base64.b64decode(packed))
+
+
+def test_a_page_of_2d_plots_inlines_plotlys_cartesian_bundle_once():
+    page = Page("t", "lead", kind="test")
+    page.section("s").figure([{"type": "scatter", "x": [0, 1], "y": [1, 2]}], {}, "a line")
+    page.section("u").figure([{"type": "histogram", "x": [0, 1, 1]}], {}, "a histogram")
+    text = page.render()
+    assert _bundle(text) == CARTESIAN_JS.read_bytes()
     assert page.render() == text  # no clock, no randomness: the same page twice
+
+
+@pytest.mark.parametrize("other", [[{"type": "scatter3d", "x": [0], "y": [0], "z": [0]}], []])
+def test_a_page_with_a_3d_plot_or_a_map_inlines_the_whole_of_plotly(other):
+    from plotly.offline import get_plotlyjs
+
+    page = Page("t", "lead", kind="test")
+    page.section("s").figure([{"type": "scatter", "x": [0, 1], "y": [1, 2]}, *other], {}, "x")
+    if not other:
+        page.trace_types.add("scattermap")  # drawn by the page's own script (the CARP map)
+    assert _bundle(page.render()).decode() == get_plotlyjs()
 
 
 def _predictions(path):
@@ -104,3 +120,25 @@ def test_a_damaged_cached_bundle_is_packed_again(tmp_path, monkeypatch):
     cached.write_text(good[: len(good) // 2])  # a write cut short
     assert _plotly_packed.__wrapped__() == good
     assert gzip.decompress(base64.b64decode(cached.read_text())).decode() == get_plotlyjs()
+    # the cartesian bundle's cache file: its name changes with the bundle's contents
+    cart = _plotly_packed.__wrapped__("cartesian")
+    (named,) = (tmp_path / "airdropsim").glob("plotly-cartesian-*.min.js.gz.b64")
+    named.write_text(cart[:100])
+    assert _plotly_packed.__wrapped__("cartesian") == cart
+    assert gzip.decompress(base64.b64decode(named.read_text())) == CARTESIAN_JS.read_bytes()
+
+
+def test_a_density_of_end_points_has_square_bins_that_hold_every_point():
+    import numpy as np
+
+    rng = np.random.default_rng(5)
+    x, z = 40.0 + 3.0 * rng.standard_normal(5000), 8.0 * rng.standard_normal(5000)
+    hist, legend = _density(x, z, "impact", (44, 160, 44), _bins(x, z))
+    xb, zb = hist["xbins"], hist["ybins"]
+    assert hist["type"] == "histogram2d" and len(hist["x"]) == x.size
+    assert xb["size"] == zb["size"]  # square on the equal-scale plot
+    # plotly drops a point outside the bins without a word: every one must be inside
+    assert xb["start"] < x.min() and xb["end"] > x.max()
+    assert zb["start"] < z.min() and zb["end"] > z.max()
+    assert (zb["end"] - zb["start"]) / zb["size"] <= DENSITY_BINS + 2
+    assert legend["x"] == [None] and "samples per bin" in legend["name"]

@@ -6,8 +6,10 @@ the 1σ/2σ/3σ error ellipses, CEP50 and R95 (the statistics of
 interval, Wilson 1927, J. Am. Stat. Assoc. 22:209), the failures by cause with each
 failing sample's seed and the command that replays it, and the pull-up spread.
 
-Every sample is drawn: a 10,000-sample campaign is about 250 kB of points (six digits
-each), well inside the 5 MB of the page.
+Every sample is in the page: a 10,000-sample campaign is about 250 kB of points (six
+digits each), well inside the 5 MB of the page.  Up to 2,000 end points of a kind are
+drawn as a marker each (with the sample's index on hover); more, as the number of samples
+per square bin, which draws in milliseconds instead of seconds.
 """
 
 from __future__ import annotations
@@ -26,9 +28,13 @@ __all__ = ["campaign_page", "replay_command"]
 
 S = "summary.json"
 
-#: Above this many samples the end points are drawn by WebGL (``scattergl``): an SVG
-#: marker per point takes about 0.2 ms each to draw, WebGL a few ms in all.
-GL_POINTS = 2000
+#: A kind of end point (within or outside the tolerance) with more samples than this is
+#: drawn as the number of samples per square bin (a ``histogram2d``, one image) instead of
+#: a marker per sample: 10,000 SVG markers take seconds to draw, a density a few ms.
+DENSITY_POINTS = 2000
+
+#: Bins across the wider side of the end points' box, for a density.
+DENSITY_BINS = 60
 
 #: Failing samples listed per cause on the page (all are in samples.csv).
 MAX_LISTED = 50
@@ -54,15 +60,20 @@ def _scatter(sec: Section, folder: Folder, cols, sm) -> None:
     inside = ok & (np.hypot(x - ref[0], z - ref[1]) <= tol)
     idx = cols["index"].astype(int)
     what = "level-flight point" if sm.get("end_point") == "level_flight" else "impact"
-    big = x.size > GL_POINTS
+    big = x.size > DENSITY_POINTS
+    bins = _bins(x[ok], z[ok])
     data = []
-    for mask, name, colour in (
-        (inside, f"{what} within {tol:g} m", "#2ca02c"),
-        (ok & ~inside, f"{what} outside {tol:g} m", "#d62728"),
+    for mask, name, rgb in (
+        (inside, f"{what} within {tol:g} m", (44, 160, 44)),
+        (ok & ~inside, f"{what} outside {tol:g} m", (214, 39, 40)),
     ):
+        colour = "#{:02x}{:02x}{:02x}".format(*rgb)
+        if mask.sum() > DENSITY_POINTS:
+            data += _density(x[mask], z[mask], name, rgb, bins)
+            continue
         data.append(
             {
-                "type": "scattergl" if big else "scatter",
+                "type": "scatter",
                 "mode": "markers",
                 "x": series(x[mask]),
                 "y": series(z[mask]),
@@ -145,8 +156,52 @@ def _scatter(sec: Section, folder: Folder, cols, sm) -> None:
         f"{value(folder, S, 'ellipses.1sigma.semi_major', 'm')} and "
         f"{value(folder, S, 'ellipses.1sigma.semi_minor', 'm')}, major axis at "
         f"{value(folder, S, 'ellipses.1sigma.orientation_deg', 'deg', '{:.1f}')} from +x; "
-        f"CEP50 {value(folder, S, 'cep50', 'm')}, R95 {value(folder, S, 'r95', 'm')}.",
+        f"CEP50 {value(folder, S, 'cep50', 'm')}, R95 {value(folder, S, 'r95', 'm')}."
+        + (
+            f" Where more than {DENSITY_POINTS} points are of one kind, the shade is the "
+            f"number of samples in each {num(bins[2], 'm', '{:.3g}')} square."
+            if any(t["type"] == "histogram2d" for t in data)
+            else ""
+        ),
     )
+
+
+def _bins(x: np.ndarray, z: np.ndarray) -> tuple[float, float, float, float]:
+    """(x start, z start, size, count): square bins over the end points' box, m."""
+    if x.size == 0:
+        return 0.0, 0.0, 1.0, 1.0
+    span = max(float(np.ptp(x)), float(np.ptp(z)))
+    size = float(f"{span / DENSITY_BINS:.3g}") if span > 0 else 1.0
+    return float(x.min()) - size / 2, float(z.min()) - size / 2, size, DENSITY_BINS + 2
+
+
+def _density(x, z, name: str, rgb: tuple[int, int, int], bins) -> list[dict]:
+    """The end points as samples per bin (transparent where none), and its legend entry."""
+    x0, z0, size, n = bins
+    rgba = "rgba({},{},{},{{}})".format(*rgb)
+    return [
+        {
+            "type": "histogram2d",
+            "x": series(x),
+            "y": series(z),
+            "xbins": {"start": x0, "end": x0 + n * size, "size": size},
+            "ybins": {"start": z0, "end": z0 + n * size, "size": size},
+            "zmin": 0,
+            "colorscale": [[0, rgba.format(0)], [1e-9, rgba.format(0.3)], [1, rgba.format(1)]],
+            "showscale": False,
+            "name": name,
+            "hovertemplate": "x %{x} m<br>z %{y} m<br>%{z} samples<extra>" + name + "</extra>",
+        },
+        {  # a legend entry: a density has none of its own
+            "type": "scatter",
+            "mode": "markers",
+            "x": [None],
+            "y": [None],
+            "name": f"{name} (samples per bin)",
+            "marker": {"symbol": "square", "size": 10, "color": rgba.format(0.8)},
+            "hoverinfo": "skip",
+        },
+    ]
 
 
 def _failures(page: Page, folder: Folder, sm) -> None:

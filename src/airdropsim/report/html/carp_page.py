@@ -74,6 +74,8 @@ def carp_page(folder: Folder) -> Page:
         ]
     sec.html(kv(items))
     _plan(page.section("Map"), folder, c)
+    if _has_map(c):
+        page.trace_types.add("scattermap")  # the map button's plot: the whole of plotly
     wsec = page.section("If the wind differs")
     rows = []
     for k in range(len(c.get("wind_sensitivity") or [])):
@@ -171,7 +173,7 @@ def _plan(sec, folder: Folder, c: dict) -> None:
         f"{value(folder, C, 'predicted_end_z', 'm')}, "
         f"{value(folder, C, 'miss_distance', 'm', '{:.3f}')} from the target.",
     )
-    if "ejection_latitude" in c and "target_latitude" in c:
+    if _has_map(c):
         spec = {
             "data": [
                 {
@@ -205,6 +207,11 @@ def _plan(sec, folder: Folder, c: dict) -> None:
             + "</script>"
             + _MAP_SCRIPT
         )
+
+
+def _has_map(c: dict) -> bool:
+    """A geodetic CARP: the page offers the map of the ejection point and the target."""
+    return "ejection_latitude" in c and "target_latitude" in c
 
 
 def _codes() -> dict[str, str]:

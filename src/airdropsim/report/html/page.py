@@ -6,11 +6,15 @@ a ``<span class="num">`` that carries the exact value read from the result files
 (``data-value``, the shortest text that reads back to the same float) and shows it
 formatted with its unit.
 
-The plotly bundle (``plotly.min.js``, 4.8 MB) is gzip-compressed and base64-encoded into
-the page once (about 1.9 MB) and unpacked by the browser's ``DecompressionStream``: that
-keeps a 10,000-sample page under 5 MB with the data of every point.  Nothing is fetched
-from the network.  When every plot has drawn, the page sets
-``<body data-plots="ready">`` (``"error"`` and a console error when one fails).
+plotly is gzip-compressed and base64-encoded into the page once and unpacked by the
+browser's ``DecompressionStream``: a page whose plots are all cartesian (2-D) inlines
+plotly's cartesian partial bundle (``vendor/plotly-cartesian.min.js``, 1.5 MB, about
+0.6 MB packed), any other the whole ``plotly.min.js`` (4.8 MB, about 1.9 MB packed).
+Nothing is fetched from the network.  The plots in the first window draw first (the page
+sets ``<body data-first-view="drawn">``), the others as they scroll into view or when
+the browser is idle, and all of them before the page prints.  When every plot has drawn,
+the page sets ``<body data-plots="ready">`` (``"error"`` and a console error when one
+fails).
 """
 
 from __future__ import annotations
@@ -22,9 +26,18 @@ import json
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 __all__ = ["Page", "Section", "esc", "num", "series", "table"]
+
+#: The trace types of the cartesian bundle (``vendor/README.md``).
+CARTESIAN = frozenset(
+    "bar box contour heatmap histogram histogram2d histogram2dcontour image pie scatter "
+    "scatterternary violin".split()
+)
+
+CARTESIAN_JS = Path(__file__).with_name("vendor") / "plotly-cartesian.min.js"
 
 #: Height of every plot, px (fits a phone screen and an A4 page at 100 % width).
 PLOT_HEIGHT = 430
@@ -143,29 +156,39 @@ _BOOT = """
 """
 
 
-@lru_cache(maxsize=1)
-def _plotly_packed() -> str:
-    """plotly.min.js, gzip-compressed (fixed mtime: the page is reproducible), base64.
+@lru_cache(maxsize=2)
+def _plotly_packed(bundle: str = "full") -> str:
+    """plotly's JavaScript, gzip-compressed (fixed mtime: the page is reproducible), base64.
 
-    Packing takes about 0.6 s, so the text is kept in the user's cache folder, one file
-    per plotly version (written whole, then renamed into place; rebuilt when unreadable).
+    ``bundle`` is ``"full"`` (the installed plotly package's ``plotly.min.js``) or
+    ``"cartesian"`` (``vendor/plotly-cartesian.min.js``).  Packing takes up to 0.6 s, so
+    the text is kept in the user's cache folder, one file per bundle and version (written
+    whole, then renamed into place; rebuilt when unreadable).
     """
+    import hashlib
     import os
-    from pathlib import Path
 
     import plotly
 
+    if bundle == "full":
+        name = f"plotly-{plotly.__version__}"
+    else:
+        digest = hashlib.sha256(CARTESIAN_JS.read_bytes()).hexdigest()[:16]
+        name = f"plotly-cartesian-{digest}"
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "airdropsim"
-    cached = base / f"plotly-{plotly.__version__}.min.js.gz.b64"
+    cached = base / f"{name}.min.js.gz.b64"
     try:
         text = cached.read_text(encoding="ascii")
         if gzip.decompress(base64.b64decode(text, validate=True)):  # whole: CRC checked
             return text
     except (OSError, ValueError, EOFError, gzip.BadGzipFile):
         pass
-    from plotly.offline import get_plotlyjs
+    if bundle == "full":
+        from plotly.offline import get_plotlyjs
 
-    raw = get_plotlyjs().encode()
+        raw = get_plotlyjs().encode()
+    else:
+        raw = CARTESIAN_JS.read_bytes()
     text = base64.b64encode(gzip.compress(raw, compresslevel=9, mtime=0)).decode("ascii")
     try:
         base.mkdir(parents=True, exist_ok=True)
@@ -251,6 +274,8 @@ class Page:
     lead: str
     sections: list[Section] = field(default_factory=list)
     kind: str = ""
+    #: Trace types the page's own scripts draw beside its figures (the CARP page's map).
+    trace_types: set[str] = field(default_factory=set)
 
     def section(self, title: str) -> Section:
         s = Section(title)
@@ -262,6 +287,7 @@ class Page:
         body: list[str] = []
         nav: list[str] = []
         n_fig = 0
+        types = set(self.trace_types)
         for i, s in enumerate(self.sections):
             anchor = f"s{i + 1}"
             nav.append(f'<li><a href="#{anchor}">{esc(s.title)}</a></li>')
@@ -271,6 +297,7 @@ class Page:
             for part in s.parts:
                 if isinstance(part, tuple):
                     _, data, layout, summary = part
+                    types |= {t.get("type", "scatter") for t in data}
                     n_fig += 1
                     fid = f"fig{n_fig}"
                     spec = json.dumps(
@@ -289,6 +316,7 @@ class Page:
                 else:
                     body.append(part)
             body.append("</section>")
+        packed = _plotly_packed("cartesian" if types <= CARTESIAN else "full")
         return (
             "<!DOCTYPE html>\n"
             '<html lang="en"><head><meta charset="utf-8">'
@@ -298,7 +326,7 @@ class Page:
             f'<body data-plots="loading" data-kind="{esc(self.kind)}"><main>'
             f'<h1>{esc(self.title)}</h1><p class="lead">{self.lead}</p>'
             f'<nav aria-label="sections"><ul>{"".join(nav)}</ul></nav>' + "".join(body) + "</main>"
-            f'<script id="plotly-gz" type="application/octet-stream">{_plotly_packed()}</script>'
+            f'<script id="plotly-gz" type="application/octet-stream">{packed}</script>'
             f"<script>{_BOOT}</script></body></html>\n"
         )
 
