@@ -78,9 +78,11 @@ def main() -> None:
             b = Browser()
             try:
                 load = os.getloadavg()[0]
-                cpu = _cpu(b.driver.service.process.pid)
+                cpu0 = _cpu(b.driver.service.process.pid)
                 wall = b.open(page)
-                cpu = _cpu(b.driver.service.process.pid) - cpu
+                cpu1 = _cpu(b.driver.service.process.pid)
+                # the processes alive at the end (one that ended is not counted)
+                cpu = sum(c - cpu0.get(pid, 0.0) for pid, c in cpu1.items()) if cpu1 else math.nan
                 errors = b.console_errors()
                 if errors or b.state() != "ready" or b.undrawn_plots():
                     raise SystemExit(f"the page failed to draw: {b.state()} {errors}")
@@ -105,9 +107,9 @@ def main() -> None:
         print(f"bound 3 s to the first view; load average now {os.getloadavg()[0]:.2f}")
 
 
-def _cpu(root: int) -> float:
-    """CPU seconds (user + system) of the process ``root`` and all its descendants so far
-    (Linux ``/proc``; NaN elsewhere)."""
+def _cpu(root: int) -> dict[int, float]:
+    """CPU seconds (user + system) so far of the process ``root`` and each of its
+    descendants, by process id (Linux ``/proc``; empty elsewhere)."""
     tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
     stats: dict[int, tuple[int, float]] = {}
     for d in Path("/proc").glob("[0-9]*"):
@@ -116,14 +118,10 @@ def _cpu(root: int) -> float:
         except OSError:
             continue
         stats[int(d.name)] = (int(fields[1]), (int(fields[11]) + int(fields[12])) / tick)
-    if not stats:
-        return math.nan
-    tree, total = {root}, 0.0
+    tree = {root} if root in stats else set()
     for _ in range(8):  # chromedriver -> chromium -> its zygotes -> renderers
         tree |= {pid for pid, (ppid, _) in stats.items() if ppid in tree}
-    for pid in tree:
-        total += stats.get(pid, (0, 0.0))[1]
-    return total
+    return {pid: stats[pid][1] for pid in tree}
 
 
 if __name__ == "__main__":

@@ -309,3 +309,38 @@ def test_the_page_fits_a_phone_and_prints_without_cut_plots(folders, browser):
     assert fits and all(b == "avoid" and ok for b, ok in fits)
     pdf = d.execute_cdp_cmd("Page.printToPDF", {"printBackground": True})
     assert len(pdf["data"]) > 10_000
+
+
+#: Run before the page's own script: the browser is never idle and no plot scrolls into
+#: view, so the plots below the first window wait (a reader printing at once).
+_NEVER_IDLE = """
+window.requestIdleCallback = () => 0;
+window.IntersectionObserver = class { observe() {} disconnect() {} };
+"""
+
+
+@pytest.mark.slow
+def test_the_plots_in_the_window_draw_first_and_printing_draws_the_others(folders, browser):
+    page = folders("sweep") / "report.html"  # 3 plots, the last below the first window
+    d = browser.driver
+    hook = d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": _NEVER_IDLE})
+    try:
+        browser.open(page, until="first-view")
+        seen = d.execute_script(
+            "return Array.from(document.querySelectorAll('.plot')).map((p) => {"
+            "  const r = p.getBoundingClientRect();"
+            "  return [p.id, r.top < innerHeight && r.bottom > 0]; })"
+        )
+        undrawn = set(browser.undrawn_plots())
+        inside = {k for k, v in seen if v}
+        assert inside and not inside & undrawn  # the window's plots have drawn
+        assert undrawn and undrawn == {k for k, v in seen if not v}  # the others wait
+        assert browser.state() == "loading"
+        pdf = d.execute_cdp_cmd("Page.printToPDF", {"printBackground": True})
+        assert len(pdf["data"]) > 10_000
+        assert browser.undrawn_plots() == []  # printing drew every one
+        assert browser.console_errors() == []
+    finally:
+        d.execute_cdp_cmd(
+            "Page.removeScriptToEvaluateOnNewDocument", {"identifier": hook["identifier"]}
+        )

@@ -67,14 +67,16 @@ class Browser:
             {"offline": True, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1},
         )
 
-    def open(self, page: Path, timeout: float = 60.0) -> float:
-        """Load ``page`` and wait until every plot has drawn; return the seconds it took."""
+    def open(self, page: Path, timeout: float = 60.0, *, until: str = "ready") -> float:
+        """Load ``page`` and wait until every plot has drawn (``until="first-view"``: the
+        plots in the window); return the seconds it took."""
         self.driver.get_log("browser")  # drop the messages of earlier pages
         start = time.perf_counter()
         self.driver.get(Path(page).resolve().as_uri())
         while True:
             state = self.driver.execute_script("return document.body.dataset.plots")
-            if state in ("ready", "error"):
+            first = self.driver.execute_script("return document.body.dataset.firstView")
+            if state in ("ready", "error") or (until == "first-view" and first == "drawn"):
                 break
             if time.perf_counter() - start > timeout:
                 raise TimeoutError(f"{page}: plots not drawn in {timeout:g} s (state {state})")

@@ -42,6 +42,9 @@ CARTESIAN_JS = Path(__file__).with_name("vendor") / "plotly-cartesian.min.js"
 #: Height of every plot, px (fits a phone screen and an A4 page at 100 % width).
 PLOT_HEIGHT = 430
 
+#: Width and height of every plot on paper, mm (A4 less 12 mm margins: 186 mm wide).
+PRINT_MM = (180, 110)
+
 _CSS = """
 :root { --fg:#1b1f24; --muted:#57606a; --line:#d0d7de; --bg:#ffffff; --accent:#0b5cad; }
 * { box-sizing: border-box; }
@@ -80,10 +83,12 @@ dl.kv dd { margin: 0; }
   @page { size: A4; margin: 12mm; }
   main { max-width: none; padding: 0; }
   nav { display: none; }
-  .plot { width: 180mm; height: 110mm; }
+  .plot { width: %(pw)dmm; height: %(ph)dmm; }
+  .modebar-container { display: none; }
   h2 { break-after: avoid; page-break-after: avoid; }
 }
 """.replace("%(h)d", str(PLOT_HEIGHT))
+_CSS = _CSS.replace("%(pw)d", str(PRINT_MM[0])).replace("%(ph)d", str(PRINT_MM[1]))
 
 _BOOT = """
 (async function () {
@@ -128,10 +133,16 @@ _BOOT = """
     const r = d.getBoundingClientRect();
     return r.bottom > 0 && r.top < innerHeight && r.right > 0 && r.left < innerWidth;
   };
-  const resize = () => document.querySelectorAll('.plot').forEach((d) => Plotly.Plots.resize(d));
-  // printing draws every plot first (a print is laid out at once, not scrolled into)
-  window.addEventListener('beforeprint', () => { figs.forEach(draw); resize(); });
-  window.addEventListener('afterprint', resize);
+  // printing draws every plot first (a print is laid out at once, not scrolled into),
+  // at the size of its box on paper at once (a resize would come after the print)
+  const paper = { width: Math.floor(%(pw)d * 96 / 25.4), height: Math.floor(%(ph)d * 96 / 25.4) };
+  window.addEventListener('beforeprint', () => figs.forEach((f) => {
+    draw(f);
+    Plotly.relayout(f.div, paper);
+  }));
+  window.addEventListener('afterprint', () => figs.forEach((f) => {
+    Plotly.relayout(f.div, { width: null, height: null });
+  }));
   // the plots in the window first; then a frame is painted and the page is usable
   await Promise.all(figs.filter((f) => seen(f.div)).map(draw));
   await new Promise((ok) => requestAnimationFrame(() => setTimeout(ok, 0)));
@@ -153,7 +164,7 @@ _BOOT = """
   window.airdropsimTiming = timing;
   document.body.dataset.plots = 'ready';
 })().catch((err) => { document.body.dataset.plots = 'error'; console.error(err); });
-"""
+""".replace("%(pw)d", str(PRINT_MM[0])).replace("%(ph)d", str(PRINT_MM[1]))
 
 
 @lru_cache(maxsize=2)
