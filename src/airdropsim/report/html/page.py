@@ -106,7 +106,7 @@ _BOOT = """
   const code = await new Response(stream).blob();
   timing.unpacked = performance.now();
   const url = URL.createObjectURL(new Blob([code], { type: 'text/javascript' }));
-  await new Promise((ok, fail) => {  // a script file: compiled off the main thread
+  await new Promise((ok, fail) => {  // as a script file (a blob: address), not inline text
     const tag = document.createElement('script');
     tag.onload = ok;
     tag.onerror = () => fail(new Error('plotly did not load'));
