@@ -6,11 +6,15 @@ a ``<span class="num">`` that carries the exact value read from the result files
 (``data-value``, the shortest text that reads back to the same float) and shows it
 formatted with its unit.
 
-The plotly bundle (``plotly.min.js``, 4.8 MB) is gzip-compressed and base64-encoded into
-the page once (about 1.9 MB) and unpacked by the browser's ``DecompressionStream``: that
-keeps a 10,000-sample page under 5 MB with the data of every point.  Nothing is fetched
-from the network.  When every plot has drawn, the page sets
-``<body data-plots="ready">`` (``"error"`` and a console error when one fails).
+plotly is gzip-compressed and base64-encoded into the page once and unpacked by the
+browser's ``DecompressionStream``: a page whose plots are all cartesian (2-D) inlines
+plotly's cartesian partial bundle (``vendor/plotly-cartesian.min.js``, 1.5 MB, about
+0.6 MB packed), any other the whole ``plotly.min.js`` (4.8 MB, about 1.9 MB packed).
+Nothing is fetched from the network.  The plots in the first window draw first (the page
+sets ``<body data-first-view="drawn">``), the others as they scroll into view or when
+the browser is idle, and all of them before the page prints.  When every plot has drawn,
+the page sets ``<body data-plots="ready">`` (``"error"`` and a console error when one
+fails).
 """
 
 from __future__ import annotations
@@ -22,12 +26,24 @@ import json
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 __all__ = ["Page", "Section", "esc", "num", "series", "table"]
 
+#: The trace types of the cartesian bundle (``vendor/README.md``).
+CARTESIAN = frozenset(
+    "bar box contour heatmap histogram histogram2d histogram2dcontour image pie scatter "
+    "scatterternary violin".split()
+)
+
+CARTESIAN_JS = Path(__file__).with_name("vendor") / "plotly-cartesian.min.js"
+
 #: Height of every plot, px (fits a phone screen and an A4 page at 100 % width).
 PLOT_HEIGHT = 430
+
+#: Width and height of every plot on paper, mm (A4 less 12 mm margins: 186 mm wide).
+PRINT_MM = (180, 110)
 
 _CSS = """
 :root { --fg:#1b1f24; --muted:#57606a; --line:#d0d7de; --bg:#ffffff; --accent:#0b5cad; }
@@ -67,70 +83,123 @@ dl.kv dd { margin: 0; }
   @page { size: A4; margin: 12mm; }
   main { max-width: none; padding: 0; }
   nav { display: none; }
-  .plot { width: 180mm; height: 110mm; }
+  .plot { width: %(pw)dmm; height: %(ph)dmm; }
+  .modebar-container { display: none; }
   h2 { break-after: avoid; page-break-after: avoid; }
 }
 """.replace("%(h)d", str(PLOT_HEIGHT))
+_CSS = _CSS.replace("%(pw)d", str(PRINT_MM[0])).replace("%(ph)d", str(PRINT_MM[1]))
 
 _BOOT = """
 (async function () {
+  // performance.now() counts from the start of the navigation
   const timing = { start: performance.now() };
-  const text = atob(document.getElementById('plotly-gz').textContent.trim());
-  const bytes = new Uint8Array(text.length);
-  for (let i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
+  const b64 = document.getElementById('plotly-gz').textContent.trim();
+  let bytes;
+  if (Uint8Array.fromBase64) bytes = Uint8Array.fromBase64(b64);
+  else {
+    const text = atob(b64);
+    bytes = new Uint8Array(text.length);
+    for (let i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
+  }
   const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream('gzip'));
-  const code = await new Response(stream).text();
+  const code = await new Response(stream).blob();
   timing.unpacked = performance.now();
-  const tag = document.createElement('script');
-  tag.textContent = code;
-  document.head.appendChild(tag);
+  const url = URL.createObjectURL(new Blob([code], { type: 'text/javascript' }));
+  await new Promise((ok, fail) => {  // as a script file (a blob: address), not inline text
+    const tag = document.createElement('script');
+    tag.onload = ok;
+    tag.onerror = () => fail(new Error('plotly did not load'));
+    tag.src = url;
+    document.head.appendChild(tag);
+  });
+  URL.revokeObjectURL(url);
   timing.plotly = performance.now();
   const narrow = window.matchMedia('(max-width: 600px)').matches;
   const config = { responsive: true, displaylogo: false, displayModeBar: !narrow };
-  const jobs = [];
-  for (const el of document.querySelectorAll('script.fig-data')) {
-    const spec = JSON.parse(el.textContent);
+  const figs = Array.from(document.querySelectorAll('script.fig-data'), (el) => ({
+    el, div: document.getElementById(el.dataset.target), done: null }));
+  const draw = (f) => {  // once per plot
+    if (f.done) return f.done;
+    const spec = JSON.parse(f.el.textContent);
     if (narrow && spec.layout.legend) {  // a phone: the legend in a box of its own below
       spec.layout.legend = { ...spec.layout.legend, y: -0.3, yanchor: 'top' };
       spec.layout.margin = { ...spec.layout.margin, b: 230, l: 50, r: 10 };
     }
-    jobs.push(Plotly.newPlot(document.getElementById(el.dataset.target), spec.data,
-                             spec.layout, config));
+    f.done = Plotly.newPlot(f.div, spec.data, spec.layout, config);
+    return f.done;
+  };
+  const seen = (d) => {
+    const r = d.getBoundingClientRect();
+    return r.bottom > 0 && r.top < innerHeight && r.right > 0 && r.left < innerWidth;
+  };
+  // printing draws every plot first (a print is laid out at once, not scrolled into),
+  // at the size of its box on paper at once (a resize would come after the print)
+  const paper = { width: Math.floor(%(pw)d * 96 / 25.4), height: Math.floor(%(ph)d * 96 / 25.4) };
+  window.addEventListener('beforeprint', () => figs.forEach((f) => {
+    draw(f);
+    Plotly.relayout(f.div, paper);
+  }));
+  window.addEventListener('afterprint', () => figs.forEach((f) => {
+    Plotly.relayout(f.div, { width: null, height: null });
+  }));
+  // the plots in the window first; then a frame is painted and the page is usable
+  await Promise.all(figs.filter((f) => seen(f.div)).map(draw));
+  await new Promise((ok) => requestAnimationFrame(() => setTimeout(ok, 0)));
+  timing.firstView = performance.now();
+  document.body.dataset.firstView = 'drawn';
+  // the others as they scroll into view, or one at a time when the browser is idle
+  const look = new IntersectionObserver((seenNow) => seenNow.forEach((e) => {
+    if (e.isIntersecting) draw(figs.find((f) => f.div === e.target));
+  }), { rootMargin: '300px' });
+  figs.forEach((f) => f.done || look.observe(f.div));
+  const idle = () => new Promise((ok) => (window.requestIdleCallback
+    ? requestIdleCallback(ok, { timeout: 250 }) : setTimeout(ok, 0)));
+  for (const f of figs) {
+    if (!f.done) await idle();
+    await draw(f);
   }
-  await Promise.all(jobs);
+  look.disconnect();
   timing.drawn = performance.now();
   window.airdropsimTiming = timing;
-  const resize = () => document.querySelectorAll('.plot').forEach((d) => Plotly.Plots.resize(d));
-  window.addEventListener('beforeprint', resize);
-  window.addEventListener('afterprint', resize);
   document.body.dataset.plots = 'ready';
 })().catch((err) => { document.body.dataset.plots = 'error'; console.error(err); });
-"""
+""".replace("%(pw)d", str(PRINT_MM[0])).replace("%(ph)d", str(PRINT_MM[1]))
 
 
-@lru_cache(maxsize=1)
-def _plotly_packed() -> str:
-    """plotly.min.js, gzip-compressed (fixed mtime: the page is reproducible), base64.
+@lru_cache(maxsize=2)
+def _plotly_packed(bundle: str = "full") -> str:
+    """plotly's JavaScript, gzip-compressed (fixed mtime: the page is reproducible), base64.
 
-    Packing takes about 0.6 s, so the text is kept in the user's cache folder, one file
-    per plotly version (written whole, then renamed into place; rebuilt when unreadable).
+    ``bundle`` is ``"full"`` (the installed plotly package's ``plotly.min.js``) or
+    ``"cartesian"`` (``vendor/plotly-cartesian.min.js``).  Packing takes up to 0.6 s, so
+    the text is kept in the user's cache folder, one file per bundle and version (written
+    whole, then renamed into place; rebuilt when unreadable).
     """
+    import hashlib
     import os
-    from pathlib import Path
 
     import plotly
 
+    if bundle == "full":
+        name = f"plotly-{plotly.__version__}"
+    else:
+        digest = hashlib.sha256(CARTESIAN_JS.read_bytes()).hexdigest()[:16]
+        name = f"plotly-cartesian-{digest}"
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "airdropsim"
-    cached = base / f"plotly-{plotly.__version__}.min.js.gz.b64"
+    cached = base / f"{name}.min.js.gz.b64"
     try:
         text = cached.read_text(encoding="ascii")
         if gzip.decompress(base64.b64decode(text, validate=True)):  # whole: CRC checked
             return text
     except (OSError, ValueError, EOFError, gzip.BadGzipFile):
         pass
-    from plotly.offline import get_plotlyjs
+    if bundle == "full":
+        from plotly.offline import get_plotlyjs
 
-    raw = get_plotlyjs().encode()
+        raw = get_plotlyjs().encode()
+    else:
+        raw = CARTESIAN_JS.read_bytes()
     text = base64.b64encode(gzip.compress(raw, compresslevel=9, mtime=0)).decode("ascii")
     try:
         base.mkdir(parents=True, exist_ok=True)
@@ -216,6 +285,8 @@ class Page:
     lead: str
     sections: list[Section] = field(default_factory=list)
     kind: str = ""
+    #: Trace types the page's own scripts draw beside its figures (the CARP page's map).
+    trace_types: set[str] = field(default_factory=set)
 
     def section(self, title: str) -> Section:
         s = Section(title)
@@ -227,6 +298,7 @@ class Page:
         body: list[str] = []
         nav: list[str] = []
         n_fig = 0
+        types = set(self.trace_types)
         for i, s in enumerate(self.sections):
             anchor = f"s{i + 1}"
             nav.append(f'<li><a href="#{anchor}">{esc(s.title)}</a></li>')
@@ -236,6 +308,7 @@ class Page:
             for part in s.parts:
                 if isinstance(part, tuple):
                     _, data, layout, summary = part
+                    types |= {t.get("type", "scatter") for t in data}
                     n_fig += 1
                     fid = f"fig{n_fig}"
                     spec = json.dumps(
@@ -254,6 +327,7 @@ class Page:
                 else:
                     body.append(part)
             body.append("</section>")
+        packed = _plotly_packed("cartesian" if types <= CARTESIAN else "full")
         return (
             "<!DOCTYPE html>\n"
             '<html lang="en"><head><meta charset="utf-8">'
@@ -263,7 +337,7 @@ class Page:
             f'<body data-plots="loading" data-kind="{esc(self.kind)}"><main>'
             f'<h1>{esc(self.title)}</h1><p class="lead">{self.lead}</p>'
             f'<nav aria-label="sections"><ul>{"".join(nav)}</ul></nav>' + "".join(body) + "</main>"
-            f'<script id="plotly-gz" type="application/octet-stream">{_plotly_packed()}</script>'
+            f'<script id="plotly-gz" type="application/octet-stream">{packed}</script>'
             f"<script>{_BOOT}</script></body></html>\n"
         )
 
