@@ -23,6 +23,7 @@ import pytest
 from airdropsim.integrate.simulate import integrate
 from airdropsim.models import multibody
 from airdropsim.models.params import pack_params
+from airdropsim.models.work import new_work
 from airdropsim.scenario.load import reference_scenario
 
 BASE = [
@@ -41,7 +42,9 @@ def _late_incidence_and_glide(overrides):
     late = raw.t > raw.t[-1] - 40.0
     alpha, glide = [], []
     for y in raw.y[late]:
-        _, c_nc, _, v_uav, _, _, _, _, v_can = multibody.kinematics(np.ascontiguousarray(y), p)
+        _, c_nc, _, v_uav, _, _, _, _, v_can = multibody.kinematics(
+            np.ascontiguousarray(y), p, new_work()
+        )
         v_rel = c_nc.T @ v_can  # calm air
         alpha.append(math.degrees(math.acos(v_rel[0] / np.linalg.norm(v_rel))))
         glide.append(math.hypot(v_uav[0], v_uav[2]))

@@ -27,6 +27,7 @@ from airdropsim.analysis.reference import ReferenceDataError
 from airdropsim.models import layout as L
 from airdropsim.models import multibody
 from airdropsim.models.params import pack_params
+from airdropsim.models.work import new_work
 from airdropsim.physics.canopy import MODE_DIRECTIONS, STABILITY_FLAT_CIRCULAR, STABILITY_STABLE
 from airdropsim.physics.canopy import canopy_loads as numba_canopy_loads
 from airdropsim.scenario.load import load_scenario, reference_scenario
@@ -294,8 +295,8 @@ def test_canopy_history_is_the_load_the_model_integrates():
     env = environment(s, 0.0)
     for i in range(0, len(raw.t), 7):
         y = np.ascontiguousarray(raw.y[i])
-        f_ground, _ = multibody.rhs(raw.t[i], y, p, env, np.empty_like(y))
-        c_nc = multibody.kinematics(y, p)[1]
+        f_ground, _ = multibody.rhs(raw.t[i], y, p, env, np.empty_like(y), new_work())
+        c_nc = multibody.kinematics(y, p, new_work())[1]
         np.testing.assert_allclose(
             c_nc.T @ f_ground, [h["fx"][i], h["fy"][i], h["fz"][i]], rtol=1e-12, atol=1e-9
         )

@@ -25,6 +25,7 @@ from airdropsim.models.air import environment
 from airdropsim.models.loads import chute_apparent_mass
 from airdropsim.models.params import pack_params
 from airdropsim.models.registry import get_model
+from airdropsim.models.work import new_work
 from airdropsim.physics.apparent_mass import porosity_factor
 from airdropsim.physics.atmosphere import isa_density
 from airdropsim.physics.environment import wind_acceleration, wind_velocity
@@ -132,7 +133,7 @@ def test_chute_force_in_a_gust_is_the_air_acceleration_times_the_apparent_mass(n
     t = 0.6
     y, p, env = _co_moving_state(name, s, t)
     d = np.empty_like(y)
-    f_chute, m_a = module.rhs(t, y, p, env, d)
+    f_chute, m_a = module.rhs(t, y, p, env, d, new_work())
     # the gust is uniform in space, so the canopy's height does not change Dw/Dt
     a_air = wind_acceleration(env, t, s.deployment.altitude)
     assert np.linalg.norm(a_air) > 1.0
@@ -145,7 +146,7 @@ def test_point_mass_in_a_gust_accelerates_with_its_apparent_mass():
     t = 0.6
     y, p, env = _co_moving_state("pointmass", s, t)
     d = np.empty_like(y)
-    pointmass.rhs(t, y, p, env, d)
+    pointmass.rhs(t, y, p, env, d, new_work())
     m = p[L.P_M_TOTAL]
     m_a = chute_apparent_mass(p, float(isa_density(s.deployment.altitude)))
     a_air = wind_acceleration(env, t, s.deployment.altitude)

@@ -10,6 +10,7 @@ from scipy.integrate import solve_ivp
 
 from airdropsim.models import flight as F
 from airdropsim.models import flight_params as FP
+from airdropsim.models.work import new_work
 from airdropsim.physics import control as C
 from airdropsim.physics import uav_flight as A
 from airdropsim.physics.environment import calm_environment
@@ -76,7 +77,7 @@ def test_actuators_saturate_at_30_deg_in_the_model(params):
 
     def fun(t, y):
         d = np.empty_like(y)
-        F.rhs(t, y, p, AIR, d)
+        F.rhs(t, y, p, AIR, d, new_work())
         return d
 
     tau = p[F.FP_ACT_TAU]

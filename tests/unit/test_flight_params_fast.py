@@ -8,6 +8,7 @@ import pytest
 from airdropsim.models import flight as F
 from airdropsim.models import flight_params as FP
 from airdropsim.models import flight_trim as FT
+from airdropsim.models.work import new_work
 from airdropsim.physics import uav_flight as A
 from airdropsim.physics.environment import calm_environment
 from airdropsim.physics.rotation import quat_from_pitch_yaw_roll
@@ -66,5 +67,5 @@ def test_trim_residual_vanishes_at_the_trim(params):
     assert np.max(np.abs(out)) < 1e-8
     # the compiled residual is the right-hand side of the returned state and parameters
     d = np.empty(F.FLIGHT_STATE_SIZE)
-    F.rhs(0.0, tr.state, tr.params, AIR, d)
+    F.rhs(0.0, tr.state, tr.params, AIR, d, new_work())
     np.testing.assert_array_equal(out, d[F.F_V : F.F_V + 6])

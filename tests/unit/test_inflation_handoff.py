@@ -20,6 +20,7 @@ from airdropsim.integrate.simulate import descent_from_inflated_state, simulate
 from airdropsim.models import layout as L
 from airdropsim.models import multibody
 from airdropsim.models.params import pack_params
+from airdropsim.models.work import new_work
 from airdropsim.scenario.inflated_state import load_inflated_state
 from airdropsim.scenario.load import ScenarioError, reference_scenario
 
@@ -31,7 +32,9 @@ def _reference_state(pitch=-30.0, chute_pitch=20.0):
     s = reference_scenario([f"deployment.pitch={pitch}", f"deployment.chute_pitch={chute_pitch}"])
     p = pack_params(s)
     y = s_model_initial(s, p)
-    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = multibody.kinematics(y, p)
+    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = multibody.kinematics(
+        y, p, new_work()
+    )
     chute = y[L.S_R_UAV : L.S_R_UAV + 3] + r_joint + r_can
     data = {
         "t": T0,
@@ -63,8 +66,8 @@ def test_json_state_maps_back_to_the_same_multibody_state(tmp_path):
     st = load_inflated_state(path)
     y2 = initial_state_from_inflated(s, "multibody", st, p)
     # the chute quaternion may differ by a roll about the chute axis only: compare frames
-    c_nb, c_nc, *_ = multibody.kinematics(y, p)
-    d_nb, d_nc, *_ = multibody.kinematics(y2, p)
+    c_nb, c_nc, *_ = multibody.kinematics(y, p, new_work())
+    d_nb, d_nc, *_ = multibody.kinematics(y2, p, new_work())
     np.testing.assert_allclose(d_nb, c_nb, atol=1e-12)
     np.testing.assert_allclose(d_nc[:, 0], c_nc[:, 0], atol=1e-12)
     np.testing.assert_allclose(y2[L.S_R_UAV : L.S_R_UAV + 3], y[L.S_R_UAV : L.S_R_UAV + 3])

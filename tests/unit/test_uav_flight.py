@@ -9,6 +9,7 @@ import pytest
 
 from airdropsim.models import flight as F
 from airdropsim.models import flight_params as FP
+from airdropsim.models.work import new_work
 from airdropsim.physics import control as C
 from airdropsim.physics import uav_flight as A
 from airdropsim.physics.environment import calm_environment
@@ -218,7 +219,7 @@ def _lift_during_deployment(params, t, alpha=0.08726646259971647, speed=20.0):
     y[F.F_Q] = 1.0
     y[F.F_V : F.F_V + 3] = speed * np.array([math.cos(alpha), -math.sin(alpha), 0.0])
     d = np.empty_like(y)
-    F.rhs(t, y, p, AIR, d)
+    F.rhs(t, y, p, AIR, d, new_work())
     f_body = p[F.FP_MASS] * (d[F.F_V : F.F_V + 3] - np.array([0.0, -p[F.FP_GRAVITY], 0.0]))
     return f_body @ np.array([math.sin(alpha), math.cos(alpha), 0.0])
 
@@ -303,7 +304,7 @@ def test_equations_of_motion_match_newton_euler(params, t):
         y[F.F_Q : F.F_Q + 4] = quat_from_pitch_yaw_roll(*rng.uniform(-1.5, 1.5, 3))
         y[F.F_V : F.F_V + 3] = rng.normal(0, 15, 3)
         y[F.F_W : F.F_W + 3] = rng.normal(0, 3, 3)
-        F.rhs(t, y, p, AIR, d)
+        F.rhs(t, y, p, AIR, d, new_work())
         v_dot, w_dot = _euler_newton(y, p, t)
         np.testing.assert_allclose(d[F.F_V : F.F_V + 3], v_dot, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(d[F.F_W : F.F_W + 3], w_dot, rtol=1e-12, atol=1e-12)

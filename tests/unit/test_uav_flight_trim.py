@@ -11,6 +11,7 @@ from scipy.integrate import solve_ivp
 from airdropsim.models import flight as F
 from airdropsim.models import flight_params as FP
 from airdropsim.models import flight_trim as FT
+from airdropsim.models.work import new_work
 from airdropsim.physics import control as C
 from airdropsim.physics.atmosphere import isa_density
 from airdropsim.physics.environment import calm_environment
@@ -34,7 +35,7 @@ def _fly(p, y0, duration, t0=0.0, rtol=1e-9, atol=1e-9):
 
     def fun(t, y):
         d = np.empty_like(y)
-        F.rhs(t, y, p, AIR, d)
+        F.rhs(t, y, p, AIR, d, new_work())
         return d
 
     return solve_ivp(fun, (t0, t0 + duration), y0, rtol=rtol, atol=atol, max_step=0.05)
@@ -44,7 +45,7 @@ def test_trim_converges_with_balanced_forces_and_moments(trim):
     """Residual accelerations < 1e-8 m/s^2 (rad/s^2); a plausible trim point."""
     assert trim.converged
     d = np.empty(F.FLIGHT_STATE_SIZE)
-    F.rhs(0.0, trim.state, trim.params, AIR, d)
+    F.rhs(0.0, trim.state, trim.params, AIR, d, new_work())
     assert np.max(np.abs(d[F.F_V : F.F_W + 3])) < 1e-8
     assert np.max(np.abs(d[F.F_DL : F.F_N + 1])) < 1e-9  # controls at rest
     np.testing.assert_allclose(d[F.F_R : F.F_R + 3], [SPEED, 0.0, 0.0], atol=1e-9)
@@ -90,7 +91,7 @@ def test_static_stability_about_trim(trim):
     def cm(alpha):
         y = trim.state.copy()
         y[F.F_V : F.F_V + 3] = SPEED * np.array([math.cos(alpha), -math.sin(alpha), 0.0])
-        F.rhs(0.0, y, p, AIR, d)
+        F.rhs(0.0, y, p, AIR, d, new_work())
         return d[F.F_W + 2] * izz / qsc
 
     for a0 in (trim.alpha - 0.05, trim.alpha, trim.alpha + 0.05):

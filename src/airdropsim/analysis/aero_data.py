@@ -275,6 +275,7 @@ def canopy_history(
     from airdropsim.models.air import environment
     from airdropsim.models.loads import chute_loads
     from airdropsim.models.params import pack_params
+    from airdropsim.models.work import new_work
     from airdropsim.physics.environment import air_density, wind_velocity
 
     p = pack_params(scenario)
@@ -287,9 +288,11 @@ def canopy_history(
     force = np.empty(3)
     moment = np.empty(3)
     modal = np.empty(6)
+    work = new_work()
     for i in range(n):
         yi = np.ascontiguousarray(y[i])
-        c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = multibody.kinematics(yi, p)
+        kin = multibody.kinematics(yi, p, work)
+        c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kin
         h_can = yi[L.S_R_UAV + 1] + r_joint[1] + r_can[1]
         rho = air_density(env, h_can)
         wind = wind_velocity(env, float(t[i]), h_can)

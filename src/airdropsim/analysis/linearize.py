@@ -53,6 +53,7 @@ from scipy.optimize import fsolve
 from airdropsim.models import layout as L
 from airdropsim.models import multibody
 from airdropsim.models.params import pack_params
+from airdropsim.models.work import new_work
 from airdropsim.physics.environment import Environment, air_density, calm_environment
 from airdropsim.physics.rotation import quat_from_pitch_yaw_roll, quat_multiply
 from airdropsim.scenario.schema import Scenario
@@ -122,7 +123,7 @@ def reduced_rhs(x: np.ndarray, y_eq: np.ndarray, p: np.ndarray, env: Environment
     """Rate of the minimal coordinates at ``x`` (position held, module docstring)."""
     y = from_reduced(x, y_eq)
     d = np.empty_like(y)
-    multibody.rhs(0.0, y, p, env, d)
+    multibody.rhs(0.0, y, p, env, d, new_work())
     out = np.empty(N_REDUCED)
     out[0:3] = _jr_inv(x[0:3]) @ y[L.S_W_UAV : L.S_W_UAV + 3]
     out[3] = y[L.S_BEARING_RATE]
@@ -155,13 +156,14 @@ def steady_descent(
     y[L.S_Q_CHUTE] = 1.0
     modes_on = scenario.parachute.modes.enabled
     d = np.empty_like(y)
+    work = new_work()
 
     def residual(z: np.ndarray) -> np.ndarray:
         yy = y.copy()
         yy[L.S_V_UAV] = z[0]
         if modes_on:
             yy[L.S_MODE_Q : L.S_MODE_Q + 6] = z[1:7]
-        multibody.rhs(0.0, yy, p, env, d)
+        multibody.rhs(0.0, yy, p, env, d, work)
         res = [d[L.S_V_UAV]]
         if modes_on:
             res += list(d[L.S_MODE_QD : L.S_MODE_QD + 6] / p[L.P_OMEGA_N : L.P_OMEGA_N + 6] ** 2)

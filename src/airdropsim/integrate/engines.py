@@ -44,6 +44,7 @@ from airdropsim.integrate.segment import (
 )
 from airdropsim.models import criteria, dispatch
 from airdropsim.models.registry import ModelSpec
+from airdropsim.models.work import new_work
 from airdropsim.physics.environment import EnvironmentBatch, sample_environment
 
 __all__ = ["ENGINES", "CompiledEngine", "Engine", "Outcome", "ScipyEngine", "Segment", "Solver"]
@@ -209,13 +210,14 @@ class ScipyEngine(Engine):
         y0 = np.array(seg.y0[j], dtype=float)
         limit = int(seg.budget[j])
         calls = [0]
+        work = new_work()
 
         def fun(t, y):
             calls[0] += 1
             if calls[0] > limit:
                 raise _BudgetSpent(t)
             d = np.empty_like(y)
-            dispatch.rhs(model_id, t, y, p, env, d)
+            dispatch.rhs(model_id, t, y, p, env, d, work)
             return d
 
         dcm = np.empty((3, 3))
@@ -229,7 +231,8 @@ class ScipyEngine(Engine):
         if seg.event != EVENT_NONE:
 
             def stop(t, y):
-                return event_value(seg.event, model_id, t, np.ascontiguousarray(y), p, env, c)
+                y = np.ascontiguousarray(y)
+                return event_value(seg.event, model_id, t, y, p, env, c, work)
 
             stop.terminal = True
             stop.direction = seg.direction
@@ -292,8 +295,8 @@ class ScipyEngine(Engine):
             d = np.empty_like(y0)
             for tk, yk in zip(times, states, strict=True):
                 yk = np.ascontiguousarray(yk, dtype=float)
-                dispatch.rhs(model_id, float(tk), yk, p, env, d)
-                _monitor(model_id, float(tk), yk, d, p, env, seg.model.gravity_index, mon)
+                dispatch.rhs(model_id, float(tk), yk, p, env, d, work)
+                _monitor(model_id, float(tk), yk, d, p, env, seg.model.gravity_index, mon, work)
         if seg.watch and row_t.size:
             hit = _first_watch_row(model_id, row_t, row_y, p, env, c)
             if hit >= 0:
@@ -322,10 +325,11 @@ def _past_the_crossing(dense, t, y, direction, event, model_id, p, env, c):
     """The first point at or just after a located criteria crossing on the side the
     crossing goes to (as the compiled engine's event location), within ~1e-11 s."""
     step = 1e-13 * max(1.0, abs(t))
+    work = new_work()
     for k in range(101):
         tk = t + k * step
         yk = y if k == 0 else np.asarray(dense(tk), dtype=float)
-        g = event_value(event, model_id, tk, np.ascontiguousarray(yk), p, env, c)
+        g = event_value(event, model_id, tk, np.ascontiguousarray(yk), p, env, c, work)
         if (g > 0.0) if direction > 0 else (g < 0.0):
             return tk, yk
     return t, y
@@ -335,9 +339,10 @@ def _first_watch_row(model_id, t, y, p, env, c) -> int:
     """The row at which the sampled watch fires (``models.criteria.first_held``), or -1."""
     margins = np.empty(criteria.MAX_CRITERIA)
     holds = np.empty(len(t), dtype=bool)
+    work = new_work()
     for i in range(len(t)):
         yi = np.ascontiguousarray(y[i])
-        criteria.margins(model_id, float(t[i]), yi, p, env, c, margins)
+        criteria.margins(model_id, float(t[i]), yi, p, env, c, margins, work)
         holds[i] = criteria.all_hold(c, margins)
     return int(criteria.first_held(t, holds, criteria.dwell_of(c))[1])
 

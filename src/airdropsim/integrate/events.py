@@ -26,6 +26,7 @@ import numpy as np
 
 from airdropsim.integrate.rk45 import dense_eval
 from airdropsim.models import criteria, dispatch, pack
+from airdropsim.models import work as W
 
 __all__ = [
     "EVENT_CRITERIA",
@@ -52,16 +53,17 @@ EVENT_MAX_ITER = 200
 
 
 @numba.njit(cache=True, nogil=True)
-def event_value(event_id, model_id, t, y, p, env, c):
-    """Value of stop event ``event_id`` at ``(t, y)``; ``c``: the criteria row.
+def event_value(event_id, model_id, t, y, p, env, c, work):
+    """Value of stop event ``event_id`` at ``(t, y)``; ``c``: the criteria row, ``work``:
+    the scratch vector of ``models/work.py``.
 
     ``EVENT_LINE_STRETCH``: ``pack.line_margin`` (m); ``EVENT_CRITERIA``: the smallest
     margin of the packed criteria set ``c`` (deg, m/s, s; >= 0 when all hold).
     """
     if event_id == EVENT_LINE_STRETCH:
-        dcm = np.empty((3, 3))
+        dcm = work[W.WK_MOTION_DCM : W.WK_MOTION_DCM + 9].reshape((3, 3))
         return pack.line_margin(y, p, dcm)
-    return criteria.smallest_margin(model_id, t, y, p, env, c)
+    return criteria.smallest_margin(model_id, t, y, p, env, c, work)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -77,16 +79,18 @@ def crossed(g_old, g_new, direction):
 
 
 @numba.njit(cache=True, nogil=True)
-def _value_at(event_id, model_id, t, t_old, h, y, r, p, env, c, ybuf, dcm):
+def _value_at(event_id, model_id, t, t_old, h, y, r, p, env, c, ybuf, dcm, work):
     """UAV height (``event_id`` 0) or stop-event value on the step's dense output."""
     dense_eval(y, r, (t - t_old) / h, ybuf)
     if event_id == EVENT_NONE:
         return dispatch.uav_height(model_id, ybuf, p, dcm)
-    return event_value(event_id, model_id, t, ybuf, p, env, c)
+    return event_value(event_id, model_id, t, ybuf, p, env, c, work)
 
 
 @numba.njit(cache=True, nogil=True)
-def locate(event_id, model_id, t_old, t_new, g_old, g_new, h, y, r, p, env, c, ybuf, dcm, side):
+def locate(
+    event_id, model_id, t_old, t_new, g_old, g_new, h, y, r, p, env, c, ybuf, dcm, side, work
+):
     """Time of the zero of the UAV height (``event_id`` 0) or of the stop event inside the
     step, by Brent's method.  The bracket is ``[t_old, t_new]``, signs opposite.
 
@@ -133,7 +137,7 @@ def locate(event_id, model_id, t_old, t_new, g_old, g_new, h, y, r, p, env, c, y
             step = 4.0 * eps * max(1.0, abs(b))
             for k in range(1, 257):
                 tk = min(b + k * step, t_new)
-                gk = _value_at(event_id, model_id, tk, t_old, h, y, r, p, env, c, ybuf, dcm)
+                gk = _value_at(event_id, model_id, tk, t_old, h, y, r, p, env, c, ybuf, dcm, work)
                 if (side > 0 and gk > 0.0) or (side < 0 and gk < 0.0) or tk >= t_new:
                     return tk
             return t_new
@@ -166,5 +170,5 @@ def locate(event_id, model_id, t_old, t_new, g_old, g_new, h, y, r, p, env, c, y
             b += d
         else:
             b += tol if m > 0.0 else -tol
-        fb = _value_at(event_id, model_id, b, t_old, h, y, r, p, env, c, ybuf, dcm)
+        fb = _value_at(event_id, model_id, b, t_old, h, y, r, p, env, c, ybuf, dcm, work)
     return b

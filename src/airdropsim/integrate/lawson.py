@@ -40,7 +40,6 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 
 from airdropsim.integrate import rk45
 from airdropsim.integrate.rk45 import (
@@ -187,12 +186,12 @@ def _map_back(v0, v1, fwd, i, y, iq, iqd):
 
 
 @numba.njit(cache=True, nogil=True)
-def step(model_id, t, h, y, k, g, y_new, ytmp, p, env, rtol, atol, osc, m, phi):
+def step(model_id, t, h, y, k, g, y_new, ytmp, p, env, rtol, atol, osc, m, phi, work):
     """One trial step as ``rk45.step``, the oscillators propagated exactly (module doc).
 
     ``k[0] = f(t, y)`` on entry; fills ``k[1..6]``, ``g`` (7, MAX_OSCILLATORS, 2: the
     transformed stage rates) and ``y_new``; ``phi`` from :func:`propagators` for this
-    ``h``.  Returns the error norm.
+    ``h``; ``work``: the model's scratch vector.  Returns the error norm.
     """
     n = y.shape[0]
     k1 = k[0]
@@ -213,7 +212,7 @@ def step(model_id, t, h, y, k, g, y_new, ytmp, p, env, rtol, atol, osc, m, phi):
         v0 = y[iq] + h * (A21 * g[0, i, 0])
         v1 = y[iqd] + h * (A21 * g[0, i, 1])
         _map_back(v0, v1, fwd[0], i, ytmp, iq, iqd)
-    rk45.evaluate(model_id, t + C2 * h, ytmp, p, env, k2)
+    rk45.evaluate(model_id, t + C2 * h, ytmp, p, env, k2, work)
     _transformed_rate(k2, ytmp, osc, m, inv[0], g[1])
     # stage 3
     for i in range(n):
@@ -223,7 +222,7 @@ def step(model_id, t, h, y, k, g, y_new, ytmp, p, env, rtol, atol, osc, m, phi):
         v0 = y[iq] + h * (A31 * g[0, i, 0] + A32 * g[1, i, 0])
         v1 = y[iqd] + h * (A31 * g[0, i, 1] + A32 * g[1, i, 1])
         _map_back(v0, v1, fwd[1], i, ytmp, iq, iqd)
-    rk45.evaluate(model_id, t + C3 * h, ytmp, p, env, k3)
+    rk45.evaluate(model_id, t + C3 * h, ytmp, p, env, k3, work)
     _transformed_rate(k3, ytmp, osc, m, inv[1], g[2])
     # stage 4
     for i in range(n):
@@ -233,7 +232,7 @@ def step(model_id, t, h, y, k, g, y_new, ytmp, p, env, rtol, atol, osc, m, phi):
         v0 = y[iq] + h * (A41 * g[0, i, 0] + A42 * g[1, i, 0] + A43 * g[2, i, 0])
         v1 = y[iqd] + h * (A41 * g[0, i, 1] + A42 * g[1, i, 1] + A43 * g[2, i, 1])
         _map_back(v0, v1, fwd[2], i, ytmp, iq, iqd)
-    rk45.evaluate(model_id, t + C4 * h, ytmp, p, env, k4)
+    rk45.evaluate(model_id, t + C4 * h, ytmp, p, env, k4, work)
     _transformed_rate(k4, ytmp, osc, m, inv[2], g[3])
     # stage 5
     for i in range(n):
@@ -245,7 +244,7 @@ def step(model_id, t, h, y, k, g, y_new, ytmp, p, env, rtol, atol, osc, m, phi):
             A51 * g[0, i, 1] + A52 * g[1, i, 1] + A53 * g[2, i, 1] + A54 * g[3, i, 1]
         )
         _map_back(v0, v1, fwd[3], i, ytmp, iq, iqd)
-    rk45.evaluate(model_id, t + C5 * h, ytmp, p, env, k5)
+    rk45.evaluate(model_id, t + C5 * h, ytmp, p, env, k5, work)
     _transformed_rate(k5, ytmp, osc, m, inv[3], g[4])
     # stage 6
     for i in range(n):
@@ -261,7 +260,7 @@ def step(model_id, t, h, y, k, g, y_new, ytmp, p, env, rtol, atol, osc, m, phi):
             + A65 * g[4, i, 1]
         )  # fmt: skip
         _map_back(v0, v1, fwd[4], i, ytmp, iq, iqd)
-    rk45.evaluate(model_id, t + h, ytmp, p, env, k6)
+    rk45.evaluate(model_id, t + h, ytmp, p, env, k6, work)
     _transformed_rate(k6, ytmp, osc, m, inv[4], g[5])
     # the new state (stage 7, first same as last)
     for i in range(n):
@@ -277,7 +276,7 @@ def step(model_id, t, h, y, k, g, y_new, ytmp, p, env, rtol, atol, osc, m, phi):
             + B6 * g[5, i, 1]
         )  # fmt: skip
         _map_back(v0, v1, fwd[4], i, y_new, iq, iqd)
-    rk45.evaluate(model_id, t + h, y_new, p, env, k7)
+    rk45.evaluate(model_id, t + h, y_new, p, env, k7, work)
     _transformed_rate(k7, y_new, osc, m, inv[4], g[6])
     # error: plain rows as rk45.step, oscillator rows mapped by Phi(h)
     err = ytmp  # the stage buffer is free now
@@ -322,11 +321,10 @@ def dense_coefficients(y, y_new, k, g, h, r, osc, m, phi):
 
 
 @numba.njit(cache=True, nogil=True)
-def dense_eval(y, r, theta, out, h, osc, m):
+def dense_eval(y, r, theta, out, h, osc, m, fwd):
     """State at fraction ``theta`` of the step: ``rk45.dense_eval``, then ``Phi(theta h)``
-    on the oscillator rows."""
+    on the oscillator rows (``fwd``: (1, 4) scratch)."""
     rk45.dense_eval(y, r, theta, out)
-    fwd = np.empty((1, 4))
     for i in range(m):
         row = i * OSC_SIZE
         iq, iqd = int(osc[row + OS_Q]), int(osc[row + OS_QD])

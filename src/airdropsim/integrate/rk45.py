@@ -86,10 +86,11 @@ ESTIMATOR_ORDER = 4
 
 
 @numba.njit(cache=True, nogil=True)
-def evaluate(model_id, t, y, p, env, dydt):
-    """``dydt = f(t, y)`` of model ``model_id``; NaN if the model raises."""
+def evaluate(model_id, t, y, p, env, dydt, work):
+    """``dydt = f(t, y)`` of model ``model_id``; NaN if the model raises (``work``: the
+    scratch vector of ``models/work.py``)."""
     try:
-        dispatch.rhs(model_id, t, y, p, env, dydt)
+        dispatch.rhs(model_id, t, y, p, env, dydt, work)
     except Exception:  # e.g. a singular mass matrix: report it as a failed sample
         dydt[:] = np.nan
 
@@ -100,10 +101,11 @@ def _rms(x_sq_sum, n):
 
 
 @numba.njit(cache=True, nogil=True)
-def initial_step(model_id, t0, y0, f0, p, env, t_end, max_step, rtol, atol, work):
+def initial_step(model_id, t0, y0, f0, p, env, t_end, max_step, rtol, atol, scratch, work):
     """First step size (Hairer-Norsett-Wanner II.4, as scipy's ``select_initial_step``).
 
-    Uses one extra right-hand-side evaluation; ``work`` is (2, n) scratch.
+    Uses one extra right-hand-side evaluation; ``scratch`` is (2, n), ``work`` the
+    model's scratch vector.
     """
     n = y0.shape[0]
     interval = abs(t_end - t0)
@@ -122,11 +124,11 @@ def initial_step(model_id, t0, y0, f0, p, env, t_end, max_step, rtol, atol, work
     else:
         h0 = 0.01 * d0 / d1
     h0 = min(h0, interval)
-    y1 = work[0]
-    f1 = work[1]
+    y1 = scratch[0]
+    f1 = scratch[1]
     for i in range(n):
         y1[i] = y0[i] + h0 * f0[i]
-    evaluate(model_id, t0 + h0, y1, p, env, f1)
+    evaluate(model_id, t0 + h0, y1, p, env, f1, work)
     s2 = 0.0
     for i in range(n):
         sc = atol + abs(y0[i]) * rtol
@@ -142,11 +144,11 @@ def initial_step(model_id, t0, y0, f0, p, env, t_end, max_step, rtol, atol, work
 
 
 @numba.njit(cache=True, nogil=True)
-def step(model_id, t, h, y, k, y_new, ytmp, p, env, rtol, atol):
+def step(model_id, t, h, y, k, y_new, ytmp, p, env, rtol, atol, work):
     """One trial step of size ``h`` from ``(t, y)`` with ``k[0] = f(t, y)``.
 
     Fills the stages ``k[1..6]`` (``k[6] = f(t + h, y_new)``) and ``y_new``; returns the
-    error norm (NaN for a non-finite trial).
+    error norm (NaN for a non-finite trial).  ``work``: the model's scratch vector.
     """
     n = y.shape[0]
     k1 = k[0]
@@ -158,22 +160,22 @@ def step(model_id, t, h, y, k, y_new, ytmp, p, env, rtol, atol):
     k7 = k[6]
     for i in range(n):
         ytmp[i] = y[i] + h * (A21 * k1[i])
-    evaluate(model_id, t + C2 * h, ytmp, p, env, k2)
+    evaluate(model_id, t + C2 * h, ytmp, p, env, k2, work)
     for i in range(n):
         ytmp[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-    evaluate(model_id, t + C3 * h, ytmp, p, env, k3)
+    evaluate(model_id, t + C3 * h, ytmp, p, env, k3, work)
     for i in range(n):
         ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-    evaluate(model_id, t + C4 * h, ytmp, p, env, k4)
+    evaluate(model_id, t + C4 * h, ytmp, p, env, k4, work)
     for i in range(n):
         ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-    evaluate(model_id, t + C5 * h, ytmp, p, env, k5)
+    evaluate(model_id, t + C5 * h, ytmp, p, env, k5, work)
     for i in range(n):
         ytmp[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-    evaluate(model_id, t + h, ytmp, p, env, k6)
+    evaluate(model_id, t + h, ytmp, p, env, k6, work)
     for i in range(n):
         y_new[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-    evaluate(model_id, t + h, y_new, p, env, k7)
+    evaluate(model_id, t + h, y_new, p, env, k7, work)
     s = 0.0
     for i in range(n):
         err = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])

@@ -374,8 +374,10 @@ def _watch(run: Run, phase: Phase, idx: np.ndarray) -> np.ndarray:
     pending &= run.alive
     searching = np.zeros(run.n, dtype=bool)
     from airdropsim.integrate.events import event_value
+    from airdropsim.models.work import new_work
     from airdropsim.physics.environment import sample_environment
 
+    work = new_work()
     for j in np.flatnonzero(pending):
         env = sample_environment(run.envs, j)
         v = event_value(
@@ -386,6 +388,7 @@ def _watch(run: Run, phase: Phase, idx: np.ndarray) -> np.ndarray:
             run.p[j],
             env,
             crit[j],
+            work,
         )
         searching[j] = v < 0.0
     held = np.zeros(run.n, dtype=bool)

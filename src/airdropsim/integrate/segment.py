@@ -33,8 +33,9 @@ import numpy as np
 from airdropsim.integrate import lawson, rk45
 from airdropsim.integrate.events import EVENT_CRITERIA, EVENT_NONE, crossed, event_value, locate
 from airdropsim.models import criteria, dispatch
+from airdropsim.models import work as W
 from airdropsim.models.oscillators import MAX_OSCILLATORS, OSC_SIZE
-from airdropsim.physics.environment import next_wind_knot, wind_velocity
+from airdropsim.physics.environment import next_wind_knot, wind_velocity_into
 from airdropsim.physics.layout import Layout
 
 __all__ = [
@@ -114,23 +115,25 @@ def _all_finite_below(y, limit):
 
 
 @numba.njit(cache=True, nogil=True)
-def _monitor(model_id, t, y, dydt, p, env, g_index, mon):
+def _monitor(model_id, t, y, dydt, p, env, g_index, mon, work):
     """Fold the state ``y`` (its derivative ``dydt``) into the flight-envelope monitors.
 
     Load factor ``n = (a - g) . b_y / g`` of the UAV mass centre (the aerodynamic and
     thrust force along the top axis over the weight); angle of attack ``atan2(-v_y,
-    v_x)`` of the air-relative velocity in body axes.
+    v_x)`` of the air-relative velocity in body axes.  ``work``: the model's scratch
+    vector (``models/work.py``).
     """
-    dcm = np.empty((3, 3))
-    r = np.empty(3)
-    v = np.empty(3)
-    w = np.empty(3)
-    a = np.empty(3)
+    dcm = work[W.WK_MOTION_DCM : W.WK_MOTION_DCM + 9].reshape((3, 3))
+    r = work[W.WK_MOTION_R : W.WK_MOTION_R + 3]
+    v = work[W.WK_MOTION_V : W.WK_MOTION_V + 3]
+    w = work[W.WK_MOTION_W : W.WK_MOTION_W + 3]
+    a = work[W.WK_MOTION_A : W.WK_MOTION_A + 3]
     dispatch.uav_motion(model_id, y, p, dcm, r, v, w)
-    dispatch.acceleration_from(model_id, y, p, dydt, a)
+    dispatch.acceleration_from(model_id, y, p, dydt, a, work)
     g = p[g_index]
     n = (a[0] * dcm[0, 1] + (a[1] + g) * dcm[1, 1] + a[2] * dcm[2, 1]) / g
-    wind = wind_velocity(env, t, r[1])
+    wind = work[W.WK_MOTION_WIND : W.WK_MOTION_WIND + 3]
+    wind_velocity_into(env, t, r[1], wind)
     rx = 0.0
     ry = 0.0
     for k in range(3):
@@ -153,6 +156,9 @@ def integrate_segment(
     criteria row (the stop event's and the watch's thresholds); ``mon``: its monitors
     (read when ``stop.monitor``).  Returns ``(t_final, status, nfev, n_steps,
     n_rejected, n_rows)`` with ``n_rows`` the index past the last row filled.
+
+    Every work array is allocated here, once per sample (the model's scratch vector of
+    ``models/work.py`` among them): a step allocates nothing.
     """
     n = y0.shape[0]
     monitor_on = stop.monitor
@@ -164,7 +170,9 @@ def integrate_segment(
     y_new = np.empty(n)
     ytmp = np.empty(n)
     r = np.empty((4, n))
-    work = np.empty((2, n))
+    scratch = np.empty((2, n))
+    work = np.empty(W.WORK_SIZE)  # the model's scratch vector (models/work.py)
+    fwd = np.empty((1, 4))  # a propagator of the dense output (integrate/lawson.py)
     dcm = np.empty((3, 3))
     margins = np.empty(criteria.MAX_CRITERIA)
     osc = np.empty(MAX_OSCILLATORS * OSC_SIZE)  # the model's oscillators (integrate/lawson.py)
@@ -186,21 +194,21 @@ def integrate_segment(
         y_grid[i_grid, :] = y
         i_grid += 1
         if watch_on:
-            criteria.margins(model_id, t, y, p, env, c, margins)
+            criteria.margins(model_id, t, y, p, env, c, margins, work)
             if criteria.all_hold(c, margins):
                 run_open = True
                 run_start = t0
                 if criteria.dwell_reached(run_start, t0, dwell):
                     return t, STATUS_WATCH, nfev, n_steps, n_rejected, i_grid
 
-    rk45.evaluate(model_id, t, y, p, env, k1)
+    rk45.evaluate(model_id, t, y, p, env, k1, work)
     nfev += 1
     if not (_all_finite_below(y, opt.blowup) and _all_finite_below(k1, np.inf)):
         return t, STATUS_FAILED, nfev, n_steps, n_rejected, i_grid
     if monitor_on:
-        _monitor(model_id, t, y, k1, p, env, stop.gravity_index, mon)
+        _monitor(model_id, t, y, k1, p, env, stop.gravity_index, mon, work)
     h_abs = rk45.initial_step(
-        model_id, t, y, k1, p, env, t_end, opt.max_step, opt.rtol, opt.atol, work
+        model_id, t, y, k1, p, env, t_end, opt.max_step, opt.rtol, opt.atol, scratch, work
     )
     nfev += 1
     if not (h_abs > 0.0):  # NaN initial step: the second evaluation was non-finite
@@ -208,7 +216,7 @@ def integrate_segment(
     g_old = dispatch.uav_height(model_id, y, p, dcm)
     e_old = 0.0
     if event_id != EVENT_NONE:
-        e_old = event_value(event_id, model_id, t, y, p, env, c)
+        e_old = event_value(event_id, model_id, t, y, p, env, c, work)
 
     while True:
         if t >= t_end:
@@ -229,7 +237,7 @@ def integrate_segment(
         # proposal is kept across such a shortened step
         t_knot = next_wind_knot(env, t, min_step)
         # the model's damped linear oscillators, frozen over the step: propagated exactly
-        m_osc = dispatch.oscillators(model_id, t, y, p, env, osc)
+        m_osc = dispatch.oscillators(model_id, t, y, p, env, osc, work)
         rejected = False
         while True:
             if h_abs < min_step:
@@ -246,11 +254,11 @@ def integrate_segment(
                 lawson.propagators(h, osc, m_osc, phi)
                 error_norm = lawson.step(
                     model_id, t, h, y, k, g, y_new, ytmp, p, env, opt.rtol, opt.atol, osc,
-                    m_osc, phi,
+                    m_osc, phi, work,
                 )  # fmt: skip
             else:
                 error_norm = rk45.step(
-                    model_id, t, h, y, k, y_new, ytmp, p, env, opt.rtol, opt.atol
+                    model_id, t, h, y, k, y_new, ytmp, p, env, opt.rtol, opt.atol, work
                 )
             nfev += 6
             factor = rk45.next_factor(error_norm, rejected)
@@ -274,7 +282,7 @@ def integrate_segment(
         fired = False
         e_new = 0.0
         if event_id != EVENT_NONE:
-            e_new = event_value(event_id, model_id, t_new, y_new, p, env, c)
+            e_new = event_value(event_id, model_id, t_new, y_new, p, env, c, work)
             fired = crossed(e_old, e_new, stop.direction)
         last = t_new >= t_end  # (any grid point left then is past t_end by rounding)
         if ground or fired or (i_grid < row_stop and (t_grid[i_grid] <= t_new or last)):
@@ -285,13 +293,15 @@ def integrate_segment(
         t_stop = t_new
         if ground:
             t_stop = locate(
-                EVENT_NONE, model_id, t, t_new, g_old, g_new, h, y, r, p, env, c, ytmp, dcm, 0
-            )
+                EVENT_NONE, model_id, t, t_new, g_old, g_new, h, y, r, p, env, c, ytmp, dcm, 0,
+                work,
+            )  # fmt: skip
         if fired:
             side = stop.direction if event_id == EVENT_CRITERIA else 0
             t_event = locate(
-                event_id, model_id, t, t_new, e_old, e_new, h, y, r, p, env, c, ytmp, dcm, side
-            )
+                event_id, model_id, t, t_new, e_old, e_new, h, y, r, p, env, c, ytmp, dcm, side,
+                work,
+            )  # fmt: skip
             if ground and t_stop <= t_event:
                 fired = False  # the ground comes first
             else:
@@ -303,12 +313,12 @@ def integrate_segment(
             theta = (t_grid[i_grid] - t) / h
             if theta > 1.0:  # a last grid point past t_end by rounding
                 theta = 1.0
-            lawson.dense_eval(y, r, theta, y_grid[i_grid], h, osc, m_osc)
+            lawson.dense_eval(y, r, theta, y_grid[i_grid], h, osc, m_osc, fwd)
             i_grid += 1
             if watch_on:
                 t_row = t_grid[i_grid - 1]
                 yr = y_grid[i_grid - 1]
-                criteria.margins(model_id, t_row, yr, p, env, c, margins)
+                criteria.margins(model_id, t_row, yr, p, env, c, margins, work)
                 if criteria.all_hold(c, margins):
                     if not run_open:
                         run_open = True
@@ -319,15 +329,15 @@ def integrate_segment(
                 else:
                     run_open = False
         if stopped:
-            lawson.dense_eval(y, r, (t_stop - t) / h, y_final, h, osc, m_osc)
+            lawson.dense_eval(y, r, (t_stop - t) / h, y_final, h, osc, m_osc, fwd)
             code = STATUS_GROUND if ground else STATUS_EVENT
             if monitor_on:  # the stop point inside the step (one more evaluation)
-                rk45.evaluate(model_id, t_stop, y_final, p, env, ytmp)
+                rk45.evaluate(model_id, t_stop, y_final, p, env, ytmp, work)
                 nfev += 1
-                _monitor(model_id, t_stop, y_final, ytmp, p, env, stop.gravity_index, mon)
+                _monitor(model_id, t_stop, y_final, ytmp, p, env, stop.gravity_index, mon, work)
             return t_stop, code, nfev, n_steps, n_rejected, i_grid
         if monitor_on:
-            _monitor(model_id, t_new, y_new, k7, p, env, stop.gravity_index, mon)
+            _monitor(model_id, t_new, y_new, k7, p, env, stop.gravity_index, mon, work)
 
         t = t_new
         g_old = g_new

@@ -40,6 +40,7 @@ from airdropsim.models.stages import (
     trigger_set,
     trigger_time,
 )
+from airdropsim.models.work import new_work
 from airdropsim.physics.environment import air_density, sample_environment, wind_velocity
 from airdropsim.scenario.stages import MAX_STAGES, TRIGGER_UNITS
 
@@ -253,6 +254,7 @@ def run_trigger(run, phase: Phase, idx: np.ndarray) -> np.ndarray:
     due = idx[timed & ~late & (at <= run.t[idx])]  # at or before the start: at once
     fired.extend(int(j) for j in due)
     now = np.zeros(len(idx), dtype=bool)
+    work = new_work()
     for a, j in enumerate(idx):
         if timed[a]:
             continue
@@ -265,6 +267,7 @@ def run_trigger(run, phase: Phase, idx: np.ndarray) -> np.ndarray:
             run.p[j],
             env,
             rows[a],
+            work,
         )
         now[a] = v >= 0.0
     fired.extend(int(j) for j in idx[now])

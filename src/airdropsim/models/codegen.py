@@ -128,14 +128,14 @@ def render_dispatch() -> str:
     from airdropsim.models.registry import COMPILED_EXPORTS, MODELS
 
     signatures = {
-        "rhs": "t, y, p, env, dydt",
+        "rhs": "t, y, p, env, dydt, work",
         "uav_motion": "y, p, dcm, r, v, w",
         "uav_frame": "y, p, q, vb",
         "uav_height": "y, p, dcm",
-        "canopy_point": "y, p, r, v",
-        "acceleration_from": "y, p, dydt, a",
-        "riser_load": "t, y, p, env, out",
-        "oscillators": "t, y, p, env, osc",
+        "canopy_point": "y, p, r, v, work",
+        "acceleration_from": "y, p, dydt, a, work",
+        "riser_load": "t, y, p, env, out, work",
+        "oscillators": "t, y, p, env, osc, work",
     }
     returns = {"uav_height": "0.0", "oscillators": "0"}
     modules = sorted({spec.module.__name__.rsplit(".", 1)[1] for spec in MODELS.values()})

@@ -17,6 +17,7 @@ import numba
 import numpy as np
 
 from airdropsim.models import dispatch
+from airdropsim.models import work as W
 from airdropsim.physics.environment import wind_velocity
 from airdropsim.physics.layout import Layout
 from airdropsim.physics.rotation import dcm_to_pitch_yaw_roll
@@ -84,10 +85,11 @@ def _rows(model_id, t, y, p, env, accelerations, out):
     f = np.empty(3)
     dydt = np.empty(y.shape[1])
     row = np.empty(y.shape[1])
+    work = np.empty(W.WORK_SIZE)
     for i in range(n):
         row[:] = y[i]
         dispatch.uav_motion(model_id, row, p, dcm, r, v, w)
-        dispatch.canopy_point(model_id, row, p, rc, vc)
+        dispatch.canopy_point(model_id, row, p, rc, vc, work)
         wind = wind_velocity(env, t[i], r[1])
         o = out[i]
         for k in range(3):
@@ -99,9 +101,9 @@ def _rows(model_id, t, y, p, env, accelerations, out):
             for m in range(3):
                 o[R_DCM + 3 * k + m] = dcm[k, m]
         if accelerations:
-            dispatch.rhs(model_id, t[i], row, p, env, dydt)
-            dispatch.acceleration_from(model_id, row, p, dydt, a)
-            dispatch.riser_load(model_id, t[i], row, p, env, f)
+            dispatch.rhs(model_id, t[i], row, p, env, dydt, work)
+            dispatch.acceleration_from(model_id, row, p, dydt, a, work)
+            dispatch.riser_load(model_id, t[i], row, p, env, f, work)
             for k in range(3):
                 o[R_ACC + k] = a[k]
                 o[R_RISER + k] = f[k]

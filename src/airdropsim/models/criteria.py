@@ -53,7 +53,8 @@ import numba
 import numpy as np
 
 from airdropsim.models import dispatch
-from airdropsim.physics.environment import wind_velocity
+from airdropsim.models import work as W
+from airdropsim.physics.environment import wind_velocity_into
 from airdropsim.physics.layout import Layout
 
 __all__ = [
@@ -113,6 +114,8 @@ CR_STRICT = CRITERION.add("strict")  # 1.0: the margin must be positive, not onl
 CRITERION_SIZE = CRITERION.size
 
 MAX_CRITERIA = 8
+if W.WORK.blocks["signals"][1] < N_SIGNALS or W.WORK.blocks["margins"][1] < MAX_CRITERIA:
+    raise ImportError("models/work.py: the signals and margins blocks are too small")
 SET = Layout()
 ST_DWELL = SET.add("dwell")  # s
 ST_COUNT = SET.add("count")
@@ -222,14 +225,16 @@ def dwell_of(c: np.ndarray) -> float:
 
 # --- compiled kernels -------------------------------------------------------------------
 @numba.njit(cache=True, nogil=True)
-def signals(model_id, t, y, p, env, out):
-    """Every signal of :data:`SIGNALS` at the state ``(t, y)`` of model ``model_id``."""
-    dcm = np.empty((3, 3))
-    r = np.empty(3)
-    v = np.empty(3)
-    w = np.empty(3)
+def signals(model_id, t, y, p, env, out, work):
+    """Every signal of :data:`SIGNALS` at the state ``(t, y)`` of model ``model_id``
+    (``work``: the scratch vector of ``models/work.py``)."""
+    dcm = work[W.WK_MOTION_DCM : W.WK_MOTION_DCM + 9].reshape((3, 3))
+    r = work[W.WK_MOTION_R : W.WK_MOTION_R + 3]
+    v = work[W.WK_MOTION_V : W.WK_MOTION_V + 3]
+    w = work[W.WK_MOTION_W : W.WK_MOTION_W + 3]
     dispatch.uav_motion(model_id, y, p, dcm, r, v, w)
-    wind = wind_velocity(env, t, r[1])
+    wind = work[W.WK_MOTION_WIND : W.WK_MOTION_WIND + 3]
+    wind_velocity_into(env, t, r[1], wind)
     ax = v[0] - wind[0]
     ay = v[1] - wind[1]
     az = v[2] - wind[2]
@@ -267,18 +272,18 @@ def margins_of_signals(sig, c, out):
 
 
 @numba.njit(cache=True, nogil=True)
-def margins(model_id, t, y, p, env, c, out):
+def margins(model_id, t, y, p, env, c, out, work):
     """The margin of every criterion of ``c`` at the state ``(t, y)``, into ``out``."""
-    sig = np.empty(N_SIGNALS)
-    signals(model_id, t, y, p, env, sig)
+    sig = work[W.WK_SIGNALS : W.WK_SIGNALS + N_SIGNALS]
+    signals(model_id, t, y, p, env, sig, work)
     margins_of_signals(sig, c, out)
 
 
 @numba.njit(cache=True, nogil=True)
-def smallest_margin(model_id, t, y, p, env, c):
+def smallest_margin(model_id, t, y, p, env, c, work):
     """The smallest margin of the set ``c``: the continuous watch's event function."""
-    out = np.empty(MAX_CRITERIA)
-    margins(model_id, t, y, p, env, c, out)
+    out = work[W.WK_MARGINS : W.WK_MARGINS + MAX_CRITERIA]
+    margins(model_id, t, y, p, env, c, out, work)
     m = out[0]
     for k in range(1, int(c[ST_COUNT])):
         m = min(m, out[k])
@@ -336,7 +341,8 @@ def margins_of_rows(sig_rows, c, out):
 def signals_of(model_id: int, t: float, y: np.ndarray, p: np.ndarray, env) -> np.ndarray:
     """:func:`signals` of one state, as a new array (the Monte Carlo rows read it)."""
     out = np.empty(N_SIGNALS)
-    signals(model_id, float(t), np.ascontiguousarray(y), np.ascontiguousarray(p), env, out)
+    y, p = np.ascontiguousarray(y), np.ascontiguousarray(p)
+    signals(model_id, float(t), y, p, env, out, W.new_work())
     return out
 
 

@@ -13,18 +13,18 @@ DESCENT_MODELS = ('multibody', 'rigid', 'pointmass', 'flight', 'pack')
 
 
 @numba.njit(cache=True, nogil=True)
-def rhs(model_id, t, y, p, env, dydt):
+def rhs(model_id, t, y, p, env, dydt, work):
     """``rhs`` of model ``model_id`` (``DESCENT_MODELS`` order)."""
     if model_id == 0:
-        multibody.rhs(t, y, p, env, dydt)
+        multibody.rhs(t, y, p, env, dydt, work)
     elif model_id == 1:
-        rigid.rhs(t, y, p, env, dydt)
+        rigid.rhs(t, y, p, env, dydt, work)
     elif model_id == 2:
-        pointmass.rhs(t, y, p, env, dydt)
+        pointmass.rhs(t, y, p, env, dydt, work)
     elif model_id == 3:
-        flight.rhs(t, y, p, env, dydt)
+        flight.rhs(t, y, p, env, dydt, work)
     elif model_id == 4:
-        pack.rhs(t, y, p, env, dydt)
+        pack.rhs(t, y, p, env, dydt, work)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -74,61 +74,61 @@ def uav_height(model_id, y, p, dcm):
 
 
 @numba.njit(cache=True, nogil=True)
-def canopy_point(model_id, y, p, r, v):
+def canopy_point(model_id, y, p, r, v, work):
     """``canopy_point`` of model ``model_id`` (``DESCENT_MODELS`` order)."""
     if model_id == 0:
-        multibody.canopy_point(y, p, r, v)
+        multibody.canopy_point(y, p, r, v, work)
     elif model_id == 1:
-        rigid.canopy_point(y, p, r, v)
+        rigid.canopy_point(y, p, r, v, work)
     elif model_id == 2:
-        pointmass.canopy_point(y, p, r, v)
+        pointmass.canopy_point(y, p, r, v, work)
     elif model_id == 3:
-        flight.canopy_point(y, p, r, v)
+        flight.canopy_point(y, p, r, v, work)
     elif model_id == 4:
-        pack.canopy_point(y, p, r, v)
+        pack.canopy_point(y, p, r, v, work)
 
 
 @numba.njit(cache=True, nogil=True)
-def acceleration_from(model_id, y, p, dydt, a):
+def acceleration_from(model_id, y, p, dydt, a, work):
     """``acceleration_from`` of model ``model_id`` (``DESCENT_MODELS`` order)."""
     if model_id == 0:
-        multibody.acceleration_from(y, p, dydt, a)
+        multibody.acceleration_from(y, p, dydt, a, work)
     elif model_id == 1:
-        rigid.acceleration_from(y, p, dydt, a)
+        rigid.acceleration_from(y, p, dydt, a, work)
     elif model_id == 2:
-        pointmass.acceleration_from(y, p, dydt, a)
+        pointmass.acceleration_from(y, p, dydt, a, work)
     elif model_id == 3:
-        flight.acceleration_from(y, p, dydt, a)
+        flight.acceleration_from(y, p, dydt, a, work)
     elif model_id == 4:
-        pack.acceleration_from(y, p, dydt, a)
+        pack.acceleration_from(y, p, dydt, a, work)
 
 
 @numba.njit(cache=True, nogil=True)
-def riser_load(model_id, t, y, p, env, out):
+def riser_load(model_id, t, y, p, env, out, work):
     """``riser_load`` of model ``model_id`` (``DESCENT_MODELS`` order)."""
     if model_id == 0:
-        multibody.riser_load(t, y, p, env, out)
+        multibody.riser_load(t, y, p, env, out, work)
     elif model_id == 1:
-        rigid.riser_load(t, y, p, env, out)
+        rigid.riser_load(t, y, p, env, out, work)
     elif model_id == 2:
-        pointmass.riser_load(t, y, p, env, out)
+        pointmass.riser_load(t, y, p, env, out, work)
     elif model_id == 3:
-        flight.riser_load(t, y, p, env, out)
+        flight.riser_load(t, y, p, env, out, work)
     elif model_id == 4:
-        pack.riser_load(t, y, p, env, out)
+        pack.riser_load(t, y, p, env, out, work)
 
 
 @numba.njit(cache=True, nogil=True)
-def oscillators(model_id, t, y, p, env, osc):
+def oscillators(model_id, t, y, p, env, osc, work):
     """``oscillators`` of model ``model_id`` (``DESCENT_MODELS`` order)."""
     if model_id == 0:
-        return multibody.oscillators(t, y, p, env, osc)
+        return multibody.oscillators(t, y, p, env, osc, work)
     elif model_id == 1:
-        return rigid.oscillators(t, y, p, env, osc)
+        return rigid.oscillators(t, y, p, env, osc, work)
     elif model_id == 2:
-        return pointmass.oscillators(t, y, p, env, osc)
+        return pointmass.oscillators(t, y, p, env, osc, work)
     elif model_id == 3:
-        return flight.oscillators(t, y, p, env, osc)
+        return flight.oscillators(t, y, p, env, osc, work)
     elif model_id == 4:
-        return pack.oscillators(t, y, p, env, osc)
+        return pack.oscillators(t, y, p, env, osc, work)
     return 0

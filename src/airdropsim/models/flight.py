@@ -51,14 +51,16 @@ import math
 import numba
 import numpy as np
 
+from airdropsim.models import work as W
 from airdropsim.models._generated.rigid_eom import mass_forcing
+from airdropsim.models.linalg import solve_lu_into
 from airdropsim.physics import control as C
 from airdropsim.physics import uav_flight as A
 from airdropsim.physics.environment import (
     Environment,
     air_density,
     calm_environment,
-    wind_velocity,
+    wind_velocity_into,
 )
 from airdropsim.physics.layout import Layout
 from airdropsim.physics.rotation import dcm_to_pitch_yaw_roll, quat_rate, quat_to_dcm
@@ -133,15 +135,30 @@ N_DIAG = DIAG.size
 
 
 @numba.njit(cache=True, nogil=True)
-def _evaluate(t, y, p, env, dydt, diag):
-    c_nb = np.empty((3, 3))
+def _evaluate(t, y, p, env, dydt, diag, work):
+    c_nb = work[W.WK_FL_DCM : W.WK_FL_DCM + 9].reshape((3, 3))
     quat_to_dcm(y[F_Q : F_Q + 4], c_nb)
+    vecs = work[W.WK_FL_VECTORS : W.WK_FL_VECTORS + 36].reshape((12, 3))
+    wind_g = vecs[0]  # the wind, ground axes
+    wind_b = vecs[1]  # the wind, body axes
+    v_rel = vecs[2]  # the velocity relative to the air, body axes
+    f = vecs[3]  # the force and moment, body axes
+    m = vecs[4]
+    f_fold = vecs[5]  # the folded body's and the deployed aircraft's loads
+    m_fold = vecs[6]
+    f_dep = vecs[7]
+    m_dep = vecs[8]
+    b_x = vecs[9]  # the body axes in the ground frame (the pull-up law's)
+    b_y = vecs[10]
+    b_z = vecs[11]
     v = y[F_V : F_V + 3]
     w = y[F_W : F_W + 3]
     h = y[F_HEIGHT]
     rho = air_density(env, h)
-    wind_g = wind_velocity(env, t, h)
-    v_rel = v - c_nb.T @ wind_g
+    wind_velocity_into(env, t, h, wind_g)
+    np.dot(c_nb.T, wind_g, wind_b)  # BLAS, as ``c_nb.T @ wind_g`` (the same rounding)
+    for k in range(3):
+        v_rel[k] = v[k] - wind_b[k]
     tau = t - p[FP_T_RELEASE]
     eta, eta_rate = A.wing_fraction(tau, p[FP_DEPLOY_OMEGA], p[FP_DEPLOY_PRELOAD])
     d_l = y[F_DL]
@@ -151,11 +168,10 @@ def _evaluate(t, y, p, env, dydt, diag):
     prop = p[FP_PROP : FP_PROP + A.N_PROP]
     ctrl = p[FP_CTRL : FP_CTRL + C.N_CTRL]
 
-    f = np.zeros(3)
-    m = np.zeros(3)
+    for k in range(3):
+        f[k] = 0.0
+        m[k] = 0.0
     if eta < 1.0:
-        f_fold = np.empty(3)
-        m_fold = np.empty(3)
         fp = FP_FOLDED
         folded_uav_loads(
             v_rel,
@@ -172,14 +188,14 @@ def _evaluate(t, y, p, env, dydt, diag):
             f_fold,
             m_fold,
         )
-        f += (1.0 - eta) * f_fold
-        m += (1.0 - eta) * m_fold
+        for k in range(3):
+            f[k] += (1.0 - eta) * f_fold[k]
+            m[k] += (1.0 - eta) * m_fold[k]
     if eta > 0.0:
-        f_dep = np.empty(3)
-        m_dep = np.empty(3)
         A.deployed_loads(v_rel, w, rho, aero, de, da, f_dep, m_dep)
-        f += eta * f_dep
-        m += eta * m_dep
+        for k in range(3):
+            f[k] += eta * f_dep[k]
+            m[k] += eta * m_dep[k]
     n_rot = y[F_N]
     thrust, torque = A.propeller_thrust_torque(rho, n_rot, v_rel[0], prop)
     f[0] += thrust
@@ -203,9 +219,6 @@ def _evaluate(t, y, p, env, dydt, diag):
         alpha_cmd = math.nan
     else:
         engaged = tau >= p[FP_ENGAGE]
-        b_x = np.empty(3)
-        b_y = np.empty(3)
-        b_z = np.empty(3)
         for k in range(3):
             b_x[k] = c_nb[k, 0]
             b_y[k] = c_nb[k, 1]
@@ -227,29 +240,33 @@ def _evaluate(t, y, p, env, dydt, diag):
     iz = p[FP_I_FOLDED + 2] + eta * (p[FP_I_DEPLOYED + 2] - p[FP_I_FOLDED + 2])
     for k in range(3):
         m[k] -= eta_rate * (p[FP_I_DEPLOYED + k] - p[FP_I_FOLDED + k]) * w[k]
-    kp = np.zeros(7)
+    kernel = work[W.WK_FL_KERNEL : W.WK_FL_KERNEL + 17]
+    kp = kernel[0:7]
+    loads = kernel[7:16]
+    coords = kernel[16:17]  # the kernel has no coordinates (its one entry is unread)
+    for k in range(7):
+        kp[k] = 0.0
+    coords[0] = 0.0
     kp[0] = mass
     kp[1] = ix
     kp[2] = iz
-    loads = np.empty(9)
     loads[0] = -g * c_nb[1, 0]
     loads[1] = -g * c_nb[1, 1]
     loads[2] = -g * c_nb[1, 2]
-    loads[3:6] = f
-    loads[6:9] = m
-    mm = np.empty((6, 6))
-    ff = np.empty(6)
-    mass_forcing(np.zeros(1), y[F_V : F_V + 6], kp, loads, mm, ff)
+    for k in range(3):
+        loads[3 + k] = f[k]
+        loads[6 + k] = m[k]
+    mf = work[W.WK_FL_MASS : W.WK_FL_MASS + 42].reshape((7, 6))
+    mm = mf[:6]
+    ff = mf[6]
+    mass_forcing(coords, y[F_V : F_V + 6], kp, loads, mm, ff)
     d_i = iy - iz
     mm[4, 4] += d_i
     ff[3] += d_i * w[1] * w[2]
     ff[5] -= d_i * w[0] * w[1]
-    udot = np.linalg.solve(mm, ff)
-    dydt[F_R : F_R + 3] = c_nb @ v
-    qd = np.empty(4)
-    quat_rate(y[F_Q : F_Q + 4], w, qd)
-    dydt[F_Q : F_Q + 4] = qd
-    dydt[F_V : F_V + 6] = udot
+    np.dot(c_nb, v, dydt[F_R : F_R + 3])  # BLAS, as ``c_nb @ v``
+    quat_rate(y[F_Q : F_Q + 4], w, dydt[F_Q : F_Q + 4])
+    solve_lu_into(mm, ff, work[W.WK_FL_SOLVE : W.WK_FL_SOLVE + 39], dydt[F_V : F_V + 6])
 
     diag[D_AIRSPEED] = speed
     diag[D_ALPHA] = alpha
@@ -269,10 +286,10 @@ def _evaluate(t, y, p, env, dydt, diag):
 
 
 @numba.njit(cache=True, nogil=True)
-def rhs(t, y, p, env, dydt):
-    """Right-hand side of the post-release flight model; fills ``dydt``."""
-    diag = np.empty(N_DIAG)
-    _evaluate(t, y, p, env, dydt, diag)
+def rhs(t, y, p, env, dydt, work):
+    """Right-hand side of the post-release flight model; fills ``dydt`` (``work``: the
+    scratch vector, ``models/work.py``)."""
+    _evaluate(t, y, p, env, dydt, work[W.WK_FL_DIAG : W.WK_FL_DIAG + N_DIAG], work)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -280,9 +297,10 @@ def _diagnostics_many(t, y, p, env, out):
     d = np.empty(y.shape[1])
     row = np.empty(y.shape[1])
     diag = np.empty(N_DIAG)
+    work = np.empty(W.WORK_SIZE)
     for i in range(y.shape[0]):
         row[:] = y[i]
-        _evaluate(t[i], row, p, env, d, diag)
+        _evaluate(t[i], row, p, env, d, diag, work)
         out[i, :] = diag
 
 
@@ -316,7 +334,7 @@ def uav_height(y, p, dcm):
 
 
 @numba.njit(cache=True, nogil=True)
-def canopy_point(y, p, r, v):
+def canopy_point(y, p, r, v, work):
     """The canopy has left with the riser: not part of this model (NaN)."""
     for i in range(3):
         r[i] = np.nan
@@ -324,9 +342,9 @@ def canopy_point(y, p, r, v):
 
 
 @numba.njit(cache=True, nogil=True)
-def acceleration_from(y, p, dydt, a):
+def acceleration_from(y, p, dydt, a, work):
     """Ground-frame acceleration of the UAV mass centre from ``dydt`` (of :func:`rhs`)."""
-    dcm = np.empty((3, 3))
+    dcm = work[W.WK_POINT_DCM : W.WK_POINT_DCM + 9].reshape((3, 3))
     quat_to_dcm(y[F_Q : F_Q + 4], dcm)
     w0 = y[F_W]
     w1 = y[F_W + 1]
@@ -342,7 +360,7 @@ def acceleration_from(y, p, dydt, a):
 
 
 @numba.njit(cache=True, nogil=True)
-def riser_load(t, y, p, env, out):
+def riser_load(t, y, p, env, out, work):
     """No riser after the cut, N."""
     for i in range(3):
         out[i] = 0.0
@@ -375,6 +393,6 @@ def attitude_columns(y: np.ndarray) -> dict[str, np.ndarray]:
 
 
 @numba.njit(cache=True, nogil=True)
-def oscillators(t, y, p, env, osc):
+def oscillators(t, y, p, env, osc, work):
     """No damped linear oscillators in this model's state (``models/oscillators.py``)."""
     return 0

@@ -14,6 +14,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from airdropsim.models import work as W
 from airdropsim.models.flight import (
     D_ALPHA,
     D_BETA,
@@ -135,7 +136,7 @@ def _trim_residual(x, p, speed, height, env, out):
     y = np.empty(FLIGHT_STATE_SIZE)
     _fill_trim_state(q, x, speed, height, y)
     d = np.empty(FLIGHT_STATE_SIZE)
-    rhs(0.0, y, q, env, d)
+    rhs(0.0, y, q, env, d, np.empty(W.WORK_SIZE))
     for k in range(6):
         out[k] = d[F_V + k]
 
@@ -257,6 +258,7 @@ def linear_modes(trim: TrimResult, step: float = 1e-5) -> dict[str, Any]:
     y0 = trim.state
     env = calm_environment()
     d = np.empty(FLIGHT_STATE_SIZE)
+    work = W.new_work()
 
     def jac(names):
         n = len(names)
@@ -264,7 +266,7 @@ def linear_modes(trim: TrimResult, step: float = 1e-5) -> dict[str, Any]:
         for j, name in enumerate(names):
             cols = []
             for s in (step, -step):
-                rhs(0.0, _perturbed(y0, name, s), p, env, d)
+                rhs(0.0, _perturbed(y0, name, s), p, env, d, work)
                 cols.append(_rates(d))
             for i, row in enumerate(names):
                 if row in ("theta", "phi"):

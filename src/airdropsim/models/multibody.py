@@ -13,8 +13,10 @@ import numba
 import numpy as np
 
 from airdropsim.models import layout as L
+from airdropsim.models import work as W
 from airdropsim.models._generated.multibody_eom import dcm_uav_chute, mass_forcing
 from airdropsim.models.deployment import deployment_attitude, deployment_velocity
+from airdropsim.models.linalg import cross_into, mv_tuple, solve_spd_into
 from airdropsim.models.loads import (
     chute_apparent_inertia,
     chute_apparent_mass,
@@ -27,8 +29,8 @@ from airdropsim.physics.canopy import modal_accelerations
 from airdropsim.physics.environment import (
     Environment,
     air_density,
-    wind_acceleration,
-    wind_velocity,
+    wind_acceleration_into,
+    wind_velocity_into,
 )
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.physics.rotation import (
@@ -41,108 +43,17 @@ from airdropsim.scenario.schema import Scenario
 
 
 @numba.njit(cache=True, nogil=True)
-def _cross(a, b, out):
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-
-
-@numba.njit(cache=True, nogil=True)
-def _mv(a, x):
-    """``a @ x`` for a 3x3 ``a`` and a 3-vector ``x``, in plain loops.
-
-    numba sends ``@`` on small arrays to BLAS; at this size the call costs more than the
-    arithmetic (with these helpers and :func:`_solve_spd` the right-hand side takes about
-    half the time).
-    """
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = a[i, 0] * x[0] + a[i, 1] * x[1] + a[i, 2] * x[2]
-    return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _mtv(a, x):
-    """``a.T @ x`` for a 3x3 ``a`` and a 3-vector ``x``, in plain loops."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = a[0, i] * x[0] + a[1, i] * x[1] + a[2, i] * x[2]
-    return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _mm(a, b):
-    """``a @ b`` for 3x3 matrices, in plain loops."""
-    out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
-    return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _solve_spd(a, b):
-    """Solve ``a x = b`` for a symmetric positive-definite ``a`` (Cholesky, in place).
-
-    The mass matrix of the Kane equations is symmetric positive definite (a kinetic
-    energy metric), so a Cholesky factorisation replaces LAPACK's pivoted LU: it reads
-    the lower triangle of ``a`` only and overwrites it with the factor.  A matrix that
-    is not positive definite gives NaN (a failed sample, not an exception).
-    """
-    x = np.empty(b.shape[0])
-    _solve_spd_into(a, b, x)
-    return x
-
-
-@numba.njit(cache=True, nogil=True)
-def _solve_spd_into(a, b, x):
-    """:func:`_solve_spd` writing the solution into ``x`` (e.g. a slice of ``dydt``)."""
-    n = b.shape[0]
-    for j in range(n):
-        s = a[j, j]
-        for k in range(j):
-            s -= a[j, k] * a[j, k]
-        if not s > 0.0:
-            x[:] = np.nan
-            return
-        d = math.sqrt(s)
-        a[j, j] = d
-        for i in range(j + 1, n):
-            s = a[i, j]
-            for k in range(j):
-                s -= a[i, k] * a[j, k]
-            a[i, j] = s / d
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= a[i, k] * x[k]
-        x[i] = s / a[i, i]
-    for i in range(n - 1, -1, -1):
-        s = x[i]
-        for k in range(i + 1, n):
-            s -= a[k, i] * x[k]
-        x[i] = s / a[i, i]
-
-
-@numba.njit(cache=True, nogil=True)
-def _normalised(e):
-    n = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3])
-    return e / n
-
-
-@numba.njit(cache=True, nogil=True)
-def _frames(y):
+def _frames(y, work):
     """Direction cosines: ground<-UAV and ground<-chute, and the chute coords.
 
-    Written with few heap allocations (each costs about as much as a dozen flops in a
-    right-hand side of ~2 us); the arithmetic is that of ``_normalised`` and ``_mm``.
+    Views of the scratch vector ``work`` (``models/work.py``); nothing is allocated.
     """
-    mats = np.empty((3, 3, 3))
+    mats = work[W.WK_MB_FRAMES : W.WK_MB_FRAMES + 27].reshape((3, 3, 3))
     c_nb = mats[0]
     c_bc = mats[1]
     c_nc = mats[2]
     quat_to_dcm(y[L.S_Q_UAV : L.S_Q_UAV + 4], c_nb)
-    coords = np.empty(5)
+    coords = work[W.WK_MB_COORDS : W.WK_MB_COORDS + 5]
     coords[0] = y[L.S_BEARING_ANGLE]
     e = y[L.S_Q_CHUTE : L.S_Q_CHUTE + 4]
     n = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3])
@@ -156,15 +67,15 @@ def _frames(y):
 
 
 @numba.njit(cache=True, nogil=True)
-def kinematics(y, p):
+def kinematics(y, p, work):
     """Ground-frame positions and velocities of the joint and canopy centre.
 
     Returns ``(c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can)`` where
     ``r_joint`` and ``r_can`` are relative to the UAV mass centre (joint) and to the
-    joint (canopy centre), all in ground axes.
+    joint (canopy centre), all in ground axes: views of the scratch vector ``work``.
     """
-    c_nb, c_nc, coords = _frames(y)
-    vecs = np.empty((6, 3))  # one allocation for the six vectors returned
+    c_nb, c_nc, coords = _frames(y, work)
+    vecs = work[W.WK_MB_VECTORS : W.WK_MB_VECTORS + 18].reshape((6, 3))
     v_uav = vecs[0]
     w_b = vecs[1]
     w_c = vecs[2]
@@ -193,20 +104,26 @@ def kinematics(y, p):
 
 
 @numba.njit(cache=True, nogil=True)
-def rhs(t, y, p, env, dydt):
+def rhs(t, y, p, env, dydt, work):
     """Right-hand side ``dy/dt`` of the multibody model; fills ``dydt``.
 
-    Returns the chute aerodynamic force in ground axes (for the riser force).
+    ``work`` is the scratch vector (``models/work.py``).  Returns the chute aerodynamic
+    force in ground axes (a tuple of three floats, N; for the riser force) and the
+    apparent mass, kg.
     """
-    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y, p)
+    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y, p, work)
     h_uav = y[L.S_R_UAV + 1]
     h_can = h_uav + r_joint[1] + r_can[1]
     rho_u = air_density(env, h_uav)
     rho_c = air_density(env, h_can)
-    wind_u = wind_velocity(env, t, h_uav)
-    wind_c = wind_velocity(env, t, h_can)
+    air = work[W.WK_MB_AIR : W.WK_MB_AIR + 9]
+    wind_u = air[0:3]
+    wind_c = air[3:6]
+    a_air = air[6:9]
+    wind_velocity_into(env, t, h_uav, wind_u)
+    wind_velocity_into(env, t, h_can, wind_c)
 
-    ws = np.empty(57)  # one allocation for the loads and the kernel inputs
+    ws = work[W.WK_MB_LOADS : W.WK_MB_LOADS + 57]  # the loads and the kernel inputs
     f_u = ws[0:3]
     t_u = ws[3:6]
     f_c = ws[6:9]
@@ -247,7 +164,7 @@ def rhs(t, y, p, env, dydt):
         m_a *= s_a
         # reaction on the acceleration relative to the air: the kernel's added_mass
         # body holds -m_a a, the air's own acceleration enters as +m_a Dw/Dt
-        a_air = wind_acceleration(env, t, h_can)
+        wind_acceleration_into(env, t, h_can, a_air)
         for i in range(3):
             f_c[i] += m_a * (c_nc[0, i] * a_air[0] + c_nc[1, i] * a_air[1] + c_nc[2, i] * a_air[2])
         i_a_ax, i_a_tr = chute_apparent_inertia(p, m_a)
@@ -263,11 +180,11 @@ def rhs(t, y, p, env, dydt):
     loads[9] = -p[L.P_BEARING_FRICTION] * y[L.S_BEARING_RATE]
     loads[10:13] = f_c
     loads[13:16] = t_c
-    mf = np.empty((11, 10))
+    mf = work[W.WK_MB_MASS : W.WK_MB_MASS + 110].reshape((11, 10))
     mass = mf[:10]
     forcing = mf[10]
     mass_forcing(coords, y[L.S_SPEEDS : L.S_SPEEDS + 10], kp, loads, mass, forcing)
-    _solve_spd_into(mass, forcing, dydt[L.S_SPEEDS : L.S_SPEEDS + 10])
+    solve_spd_into(mass, forcing, dydt[L.S_SPEEDS : L.S_SPEEDS + 10])
 
     dydt[L.S_R_UAV : L.S_R_UAV + 3] = v_uav
     quat_rate(
@@ -294,11 +211,11 @@ def rhs(t, y, p, env, dydt):
         )
     else:
         acc[:] = 0.0
-    return _mv(c_nc, f_c), kp[L.P_M_ADDED]
+    return mv_tuple(c_nc, f_c), kp[L.P_M_ADDED]
 
 
 @numba.njit(cache=True, nogil=True)
-def oscillators(t, y, p, env, osc):
+def oscillators(t, y, p, env, osc, work):
     """The six canopy modes as damped linear oscillators (``models/oscillators.py``).
 
     ``w = w_n sqrt(qbar / qbar_ref)`` at the canopy's dynamic pressure in the state
@@ -307,10 +224,11 @@ def oscillators(t, y, p, env, osc):
     """
     if p[L.P_MODES_ON] < 0.5:
         return 0
-    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y, p)
+    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y, p, work)
     h_can = y[L.S_R_UAV + 1] + r_joint[1] + r_can[1]
     rho = air_density(env, h_can)
-    wind = wind_velocity(env, t, h_can)
+    wind = work[W.WK_MB_AIR + 3 : W.WK_MB_AIR + 6]
+    wind_velocity_into(env, t, h_can, wind)
     speed2 = 0.0
     for i in range(3):
         speed2 += (v_can[i] - wind[i]) ** 2
@@ -326,36 +244,40 @@ def oscillators(t, y, p, env, osc):
 
 
 @numba.njit(cache=True, nogil=True)
-def riser_force(t, y, p, env):
-    """Force of the riser on the chute at the joint, ground axes, N.
+def riser_force(t, y, p, env, work):
+    """Force of the riser on the chute at the joint, ground axes, N (a new array: an
+    output column, off the integrator's hot path).
 
     From the chute's momentum balance: ``(m_c + m_a) a_c = m_c g + F_aero + F_riser``.
     """
-    dydt = np.empty(y.shape[0])
-    f_aero, m_a = rhs(t, y, p, env, dydt)
-    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y, p)
+    dydt = work[W.WK_DYDT : W.WK_DYDT + y.shape[0]]
+    f_ground, m_a = rhs(t, y, p, env, dydt, work)
+    f_aero = np.empty(3)
+    for i in range(3):
+        f_aero[i] = f_ground[i]
+    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y, p, work)
     ud = dydt[L.S_SPEEDS : L.S_SPEEDS + 10]
     tmp = np.empty(3)
     tmp2 = np.empty(3)
-    _cross(y[L.S_W_UAV : L.S_W_UAV + 3], y[L.S_V_UAV : L.S_V_UAV + 3], tmp)
+    cross_into(y[L.S_W_UAV : L.S_W_UAV + 3], y[L.S_V_UAV : L.S_V_UAV + 3], tmp)
     a_uav = c_nb @ (ud[0:3] + tmp)
     alpha_b = c_nb @ ud[3:6]
     x_b = c_nb[:, 0]
-    _cross(alpha_b, r_joint, tmp)
-    _cross(w_b, r_joint, tmp2)
+    cross_into(alpha_b, r_joint, tmp)
+    cross_into(w_b, r_joint, tmp2)
     a_joint = a_uav + tmp
-    _cross(w_b, tmp2, tmp)
+    cross_into(w_b, tmp2, tmp)
     a_joint += tmp
     w_r = w_b + y[L.S_BEARING_RATE] * x_b
-    _cross(w_b, y[L.S_BEARING_RATE] * x_b, tmp)
+    cross_into(w_b, y[L.S_BEARING_RATE] * x_b, tmp)
     alpha_r = alpha_b + ud[6] * x_b + tmp
     w_rel = c_nc @ y[L.S_W_REL : L.S_W_REL + 3].copy()  # contiguous for numba matmul
-    _cross(w_r, w_rel, tmp)
+    cross_into(w_r, w_rel, tmp)
     alpha_c = alpha_r + c_nc @ ud[7:10] + tmp
-    _cross(alpha_c, r_can, tmp)
-    _cross(w_c, r_can, tmp2)
+    cross_into(alpha_c, r_can, tmp)
+    cross_into(w_c, r_can, tmp2)
     a_can = a_joint + tmp
-    _cross(w_c, tmp2, tmp)
+    cross_into(w_c, tmp2, tmp)
     a_can += tmp
     gvec = np.zeros(3)
     gvec[1] = -p[L.P_GRAVITY]
@@ -393,24 +315,24 @@ def uav_height(y, p, dcm):
 
 
 @numba.njit(cache=True, nogil=True)
-def canopy_point(y, p, r, v):
+def canopy_point(y, p, r, v, work):
     """Ground position ``r`` and velocity ``v`` of the canopy centre, m and m/s."""
-    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y, p)
+    c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y, p, work)
     for i in range(3):
         r[i] = y[L.S_R_UAV + i] + r_joint[i] + r_can[i]
         v[i] = v_can[i]
 
 
 @numba.njit(cache=True, nogil=True)
-def acceleration_from(y, p, dydt, a):
+def acceleration_from(y, p, dydt, a, work):
     """Ground-frame acceleration ``a`` of the UAV mass centre from the state derivative
     ``dydt`` (of :func:`rhs`), m/s^2."""
-    dcm = np.empty((3, 3))
+    dcm = work[W.WK_POINT_DCM : W.WK_POINT_DCM + 9].reshape((3, 3))
     quat_to_dcm(y[L.S_Q_UAV : L.S_Q_UAV + 4], dcm)
     wb = y[L.S_W_UAV : L.S_W_UAV + 3]
     vb = y[L.S_V_UAV : L.S_V_UAV + 3]
-    ab = np.empty(3)
-    _cross(wb, vb, ab)
+    ab = work[W.WK_POINT_VECTOR : W.WK_POINT_VECTOR + 3]
+    cross_into(wb, vb, ab)
     for i in range(3):
         ab[i] += dydt[L.S_V_UAV + i]
     for i in range(3):
@@ -418,9 +340,9 @@ def acceleration_from(y, p, dydt, a):
 
 
 @numba.njit(cache=True, nogil=True)
-def riser_load(t, y, p, env, out):
+def riser_load(t, y, p, env, out, work):
     """The riser force on the chute (:func:`riser_force`, ground axes, N) into ``out``."""
-    f = riser_force(t, y, p, env)
+    f = riser_force(t, y, p, env, work)
     for i in range(3):
         out[i] = f[i]
 
@@ -464,8 +386,9 @@ def modal_equilibrium(y: np.ndarray, p: np.ndarray, env: Environment, iterations
     omega2 = p[L.P_OMEGA_N : L.P_OMEGA_N + 6] ** 2
     steady = env._replace(turb_t0=0.0, turb_dt=1.0, turbulence=np.zeros((1, 3)))
     d = np.empty_like(y)
+    work = W.new_work()
     for _ in range(iterations):
-        rhs(0.0, y, p, steady, d)
+        rhs(0.0, y, p, steady, d, work)
         y[L.S_MODE_Q : L.S_MODE_Q + 6] += d[L.S_MODE_QD : L.S_MODE_QD + 6] / omega2
 
 
@@ -530,8 +453,9 @@ def positions(y: np.ndarray, p: np.ndarray) -> dict[str, np.ndarray]:
     out = {k: np.empty((n, 3)) for k in ("uav", "bearing", "chute", "cm")}
     dcm_b = np.empty((n, 3, 3))
     m_u, m_b, m_c = p[L.P_M_UAV], p[L.P_M_BEARING], p[L.P_M_CHUTE]
+    work = W.new_work()
     for i in range(n):
-        c_nb, c_nc, _ = _frames(y[i])
+        c_nb, c_nc, _ = _frames(y[i], work)
         r_u = y[i, L.S_R_UAV : L.S_R_UAV + 3]
         r_b = r_u - p[L.P_L_BEARING] * c_nb[:, 0]
         r_c = r_u - p[L.P_L_JOINT] * c_nb[:, 0] - p[L.P_L_CHUTE] * c_nc[:, 0]
@@ -553,8 +477,9 @@ def energy(y: np.ndarray, p: np.ndarray) -> np.ndarray:
     e = np.empty(n)
     g = p[L.P_GRAVITY]
     i_u = np.diag(p[L.P_I_UAV : L.P_I_UAV + 3])
+    work = W.new_work()
     for i in range(n):
-        c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y[i], p)
+        c_nb, c_nc, coords, v_uav, w_b, w_c, r_joint, r_can, v_can = kinematics(y[i], p, work)
         r_b = -p[L.P_L_BEARING] * c_nb[:, 0]
         v_b = v_uav + np.cross(w_b, r_b)
         r_c_rel = -p[L.P_L_CHUTE] * c_nc[:, 0]

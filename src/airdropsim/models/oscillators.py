@@ -1,7 +1,7 @@
 """The table by which a model declares damped linear oscillators in its state.
 
 A model whose state holds lightly damped linear oscillators,
-``q'' = -2 zeta w q' - w^2 q + F``, lists them (``oscillators(t, y, p, env, osc) -> m``,
+``q'' = -2 zeta w q' - w^2 q + F``, lists them (``oscillators(t, y, p, env, osc, work) -> m``,
 one of the registry's compiled exports) so that the compiled integrator can propagate
 their linear part exactly (``integrate/lawson.py``).  Per oscillator, in :data:`OSC`:
 the state row of ``q``, the row of ``q'``, the natural frequency ``w`` (rad/s) and the

@@ -28,12 +28,12 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 
 from airdropsim.models import layout as L
 from airdropsim.models import rigid
+from airdropsim.models import work as W
 from airdropsim.models.layout import PK_R, PK_V
-from airdropsim.physics.environment import air_density, wind_velocity
+from airdropsim.physics.environment import air_density, wind_velocity_into
 from airdropsim.physics.inflation import pack_acceleration
 from airdropsim.physics.rotation import quat_to_dcm
 
@@ -49,18 +49,21 @@ __all__ = [
 
 
 @numba.njit(cache=True, nogil=True)
-def rhs(t, y, p, env, dydt):
-    """Right-hand side of the line-stretch model (module docstring); fills ``dydt``."""
+def rhs(t, y, p, env, dydt, work):
+    """Right-hand side of the line-stretch model (module docstring); fills ``dydt``
+    (``work``: the scratch vector, ``models/work.py``)."""
     n = L.RIGID_STATE_SIZE
-    rigid.rhs(t, y[:n], p, env, dydt[:n])
+    rigid.rhs(t, y[:n], p, env, dydt[:n], work)
     h = y[PK_R + 1]
     rho = air_density(env, h)
-    wind = wind_velocity(env, t, h)
-    v_rel = np.empty(3)
+    vecs = work[W.WK_PK_VECTORS : W.WK_PK_VECTORS + 9]
+    wind = vecs[0:3]
+    v_rel = vecs[3:6]
+    acc = vecs[6:9]
+    wind_velocity_into(env, t, h, wind)
     for k in range(3):
         v_rel[k] = y[PK_V + k] - wind[k]
         dydt[PK_R + k] = y[PK_V + k]
-    acc = np.empty(3)
     pack_acceleration(v_rel, rho, p[L.P_PACK_CDS], p[L.P_M_CHUTE], p[L.P_GRAVITY], acc)
     for k in range(3):
         dydt[PK_V + k] = acc[k]
@@ -101,7 +104,7 @@ def uav_height(y, p, dcm):
 
 
 @numba.njit(cache=True, nogil=True)
-def canopy_point(y, p, r, v):
+def canopy_point(y, p, r, v, work):
     """The packed canopy's position and velocity, m and m/s."""
     for i in range(3):
         r[i] = y[PK_R + i]
@@ -109,19 +112,19 @@ def canopy_point(y, p, r, v):
 
 
 @numba.njit(cache=True, nogil=True)
-def acceleration_from(y, p, dydt, a):
+def acceleration_from(y, p, dydt, a, work):
     """Ground-frame acceleration of the UAV mass centre from ``dydt`` (of :func:`rhs`)."""
-    rigid.point_acceleration(y[: L.RIGID_STATE_SIZE], dydt, p[L.P_RB_X_UAV], a)
+    rigid.point_acceleration(y[: L.RIGID_STATE_SIZE], dydt, p[L.P_RB_X_UAV], a, work)
 
 
 @numba.njit(cache=True, nogil=True)
-def riser_load(t, y, p, env, out):
+def riser_load(t, y, p, env, out, work):
     """The lines are slack while they pay out: no riser force, N."""
     for i in range(3):
         out[i] = 0.0
 
 
 @numba.njit(cache=True, nogil=True)
-def oscillators(t, y, p, env, osc):
+def oscillators(t, y, p, env, osc, work):
     """No damped linear oscillators in this model's state (``models/oscillators.py``)."""
     return 0

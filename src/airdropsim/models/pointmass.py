@@ -15,14 +15,15 @@ import numba
 import numpy as np
 
 from airdropsim.models import layout as L
+from airdropsim.models import work as W
 from airdropsim.models.deployment import deployment_velocity
 from airdropsim.models.loads import chute_apparent_mass
 from airdropsim.models.uav_state import UavState
 from airdropsim.physics.environment import (
     Environment,
     air_density,
-    wind_acceleration,
-    wind_velocity,
+    wind_acceleration_into,
+    wind_velocity_into,
 )
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.scenario.schema import Scenario
@@ -36,12 +37,23 @@ def drag_area(p):
 
 
 @numba.njit(cache=True, nogil=True)
-def rhs(t, y, p, env, dydt):
-    """Right-hand side of the point-mass model; fills ``dydt``."""
+def rhs(t, y, p, env, dydt, work):
+    """Right-hand side of the point-mass model; fills ``dydt`` (``work``: the scratch
+    vector, ``models/work.py``).
+
+    Returns the aerodynamic force in ground axes (a tuple of three floats, N) and the
+    apparent mass, kg.
+    """
     h = y[L.M_R + 1]
     rho = air_density(env, h)
     v = y[L.M_V : L.M_V + 3]
-    v_rel = v - wind_velocity(env, t, h)
+    vecs = work[W.WK_PM_VECTORS : W.WK_PM_VECTORS + 9]
+    wind = vecs[0:3]
+    v_rel = vecs[3:6]
+    f = vecs[6:9]
+    wind_velocity_into(env, t, h, wind)
+    for i in range(3):
+        v_rel[i] = v[i] - wind[i]
     speed = math.sqrt(v_rel[0] ** 2 + v_rel[1] ** 2 + v_rel[2] ** 2)
     m = p[L.P_M_TOTAL]
     # reduced-order inflation: canopy drag area f S0, apparent mass f^1.5 m_a
@@ -51,20 +63,27 @@ def rhs(t, y, p, env, dydt):
     cds = drag_area(p)
     if f_infl != 1.0:
         cds += (f_infl - 1.0) * p[L.P_CH_CD0] * p[L.P_CH_AREA]
-    f = -0.5 * rho * speed * cds * v_rel
+    scale = -0.5 * rho * speed * cds
+    for i in range(3):
+        f[i] = scale * v_rel[i]
     m_a = 0.0
     if p[L.P_CH_APPARENT] > 0.5:
         m_a = chute_apparent_mass(p, rho)
         s_a, ds_a = apparent_mass_scale(f_infl, df_infl)
         if ds_a != 0.0 and p[L.P_INFL_MOMENTUM] > 0.5:
-            f -= (m_a * ds_a) * v_rel  # momentum of the air taken up, -dm_a/dt v_rel
+            for i in range(3):  # momentum of the air taken up, -dm_a/dt v_rel
+                f[i] -= (m_a * ds_a) * v_rel[i]
         m_a *= s_a
         # reaction on the acceleration relative to the air: +m_a Dw/Dt
-        f += m_a * wind_acceleration(env, t, h)
-    dydt[L.M_R : L.M_R + 3] = v
-    dydt[L.M_V : L.M_V + 3] = f / (m + m_a)
+        a_air = work[W.WK_PM_AIR : W.WK_PM_AIR + 3]
+        wind_acceleration_into(env, t, h, a_air)
+        for i in range(3):
+            f[i] += m_a * a_air[i]
+    for i in range(3):
+        dydt[L.M_R + i] = v[i]
+        dydt[L.M_V + i] = f[i] / (m + m_a)
     dydt[L.M_V + 1] -= m * p[L.P_GRAVITY] / (m + m_a)
-    return f, m_a
+    return (f[0], f[1], f[2]), m_a
 
 
 @numba.njit(cache=True, nogil=True)
@@ -145,7 +164,7 @@ def uav_height(y, p, dcm):
 
 
 @numba.njit(cache=True, nogil=True)
-def canopy_point(y, p, r, v):
+def canopy_point(y, p, r, v, work):
     """The canopy coincides with the point."""
     for i in range(3):
         r[i] = y[L.M_R + i]
@@ -153,14 +172,14 @@ def canopy_point(y, p, r, v):
 
 
 @numba.njit(cache=True, nogil=True)
-def acceleration_from(y, p, dydt, a):
+def acceleration_from(y, p, dydt, a, work):
     """Acceleration of the point from ``dydt`` (of :func:`rhs`), m/s^2."""
     for i in range(3):
         a[i] = dydt[L.M_V + i]
 
 
 @numba.njit(cache=True, nogil=True)
-def riser_load(t, y, p, env, out):
+def riser_load(t, y, p, env, out, work):
     """Riser force from the payload's momentum balance ``m_payload (a_uav - g)``, N,
     into ``out`` (ground axes); zero without a canopy (the free or falling UAV).
 
@@ -171,9 +190,9 @@ def riser_load(t, y, p, env, out):
         for i in range(3):
             out[i] = 0.0
         return
-    dydt = np.empty(y.shape[0])
-    rhs(t, y, p, env, dydt)
-    acceleration_from(y, p, dydt, out)
+    dydt = work[W.WK_DYDT : W.WK_DYDT + y.shape[0]]
+    rhs(t, y, p, env, dydt, work)
+    acceleration_from(y, p, dydt, out, work)
     out[1] += p[L.P_GRAVITY]
     m_payload = p[L.P_M_UAV] + p[L.P_M_BEARING]
     for i in range(3):
@@ -205,6 +224,6 @@ def positions(y: np.ndarray, p: np.ndarray) -> dict[str, np.ndarray]:
 
 
 @numba.njit(cache=True, nogil=True)
-def oscillators(t, y, p, env, osc):
+def oscillators(t, y, p, env, osc, work):
     """No damped linear oscillators in this model's state (``models/oscillators.py``)."""
     return 0

@@ -2,9 +2,11 @@
 
 A *model* is a module that exports, compiled with numba (``cache=True``):
 
-``rhs(t, y, p, env, dydt)``
+``rhs(t, y, p, env, dydt, work)``
     the right-hand side ``dy/dt`` (``env``: the sample's
-    :class:`~airdropsim.physics.environment.Environment`);
+    :class:`~airdropsim.physics.environment.Environment`; ``work``: the scratch vector
+    of ``models/work.py``, allocated once per sample by the caller, so that a call
+    allocates nothing);
 ``uav_motion(y, p, dcm, r, v, w)``
     the UAV's own attitude (``dcm``: ground <- UAV body axes), mass-centre position
     and ground velocity (ground axes, m, m/s) and body rates (UAV axes, rad/s);
@@ -13,13 +15,13 @@ A *model* is a module that exports, compiled with numba (``cache=True``):
     velocity in body axes (the model's own numbers: hand-offs copy them exactly);
 ``uav_height(y, p, dcm)``
     the UAV mass-centre height above ground, m (the ground event);
-``canopy_point(y, p, r, v)``
+``canopy_point(y, p, r, v, work)``
     the canopy centre's ground position and velocity (NaN where the model has none);
-``acceleration_from(y, p, dydt, a)``
+``acceleration_from(y, p, dydt, a, work)``
     the UAV mass-centre acceleration in ground axes from the state derivative, m/s^2;
-``riser_load(t, y, p, env, out)``
+``riser_load(t, y, p, env, out, work)``
     the riser force on the chute, ground axes, N (zero where no riser carries a load);
-``oscillators(t, y, p, env, osc)``
+``oscillators(t, y, p, env, osc, work)``
     the damped linear oscillators in its state (``models/oscillators.py``; 0 if none),
     which the compiled integrator propagates exactly (``integrate/lawson.py``);
 
@@ -46,6 +48,7 @@ import numpy as np
 from airdropsim.models import dispatch, flight, multibody, pack, pointmass, rigid
 from airdropsim.models import layout as L
 from airdropsim.models.uav_state import UavState
+from airdropsim.models.work import new_work
 from airdropsim.physics.layout import Layout
 
 __all__ = [
@@ -175,9 +178,8 @@ class ModelSpec:
         """Ground position and velocity of the canopy centre in the state ``y``, m, m/s."""
         r = np.empty(3)
         v = np.empty(3)
-        dispatch.canopy_point(
-            self.model_id, np.ascontiguousarray(y, dtype=float), np.ascontiguousarray(p), r, v
-        )
+        y = np.ascontiguousarray(y, dtype=float)
+        dispatch.canopy_point(self.model_id, y, np.ascontiguousarray(p), r, v, new_work())
         return r, v
 
 

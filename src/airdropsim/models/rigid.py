@@ -14,21 +14,22 @@ import numba
 import numpy as np
 
 from airdropsim.models import layout as L
+from airdropsim.models import work as W
 from airdropsim.models._generated.rigid_eom import mass_forcing
 from airdropsim.models.deployment import deployment_attitude, deployment_velocity
+from airdropsim.models.linalg import cross_into, mtv_into, mv_into, mv_tuple, solve_spd_into
 from airdropsim.models.loads import (
     chute_apparent_inertia,
     chute_apparent_mass,
     chute_loads,
     uav_folded_loads,
 )
-from airdropsim.models.multibody import _cross, _mtv, _mv, _solve_spd
 from airdropsim.models.uav_state import UavState
 from airdropsim.physics.environment import (
     Environment,
     air_density,
-    wind_acceleration,
-    wind_velocity,
+    wind_acceleration_into,
+    wind_velocity_into,
 )
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.physics.rotation import quat_rate, quat_to_dcm
@@ -36,11 +37,32 @@ from airdropsim.scenario.schema import Scenario
 
 
 @numba.njit(cache=True, nogil=True)
-def rhs(t, y, p, env, dydt):
-    """Right-hand side of the rigid model; fills ``dydt``."""
-    c_nb = np.empty((3, 3))
+def rhs(t, y, p, env, dydt, work):
+    """Right-hand side of the rigid model; fills ``dydt`` (``work``: the scratch vector,
+    ``models/work.py``).
+
+    Returns the chute aerodynamic force in ground axes (a tuple of three floats, N) and
+    the apparent mass, kg.
+    """
+    c_nb = work[W.WK_RB_DCM : W.WK_RB_DCM + 9].reshape((3, 3))
     quat_to_dcm(y[L.R_Q : L.R_Q + 4], c_nb)
-    v = y[L.R_V : L.R_V + 3].copy()  # contiguous for numba matmul
+    vecs = work[W.WK_RB_VECTORS : W.WK_RB_VECTORS + 45].reshape((15, 3))
+    wind_u = vecs[0]  # the wind at the UAV and at the canopy, body axes
+    wind_c = vecs[1]
+    r_u = vecs[2]  # the UAV and canopy points from the mass centre, body axes
+    r_c = vecs[3]
+    tmp = vecs[4]
+    v_u = vecs[5]  # their velocities, body axes
+    v_c = vecs[6]
+    f_u = vecs[7]
+    t_u = vecs[8]
+    f_c = vecs[9]
+    t_c = vecs[10]
+    rel_u = vecs[11]  # their velocities relative to the air, body axes
+    rel_c = vecs[12]
+    air = vecs[13]  # wind and the air's acceleration, ground axes
+    m_tot = vecs[14]
+    v = y[L.R_V : L.R_V + 3]
     w = y[L.R_W : L.R_W + 3]
     x_u = p[L.P_RB_X_UAV]
     x_c = p[L.P_RB_X_CANOPY]
@@ -49,32 +71,38 @@ def rhs(t, y, p, env, dydt):
     h_c = h_cm + x_c * c_nb[1, 0]
     rho_u = air_density(env, h_u)
     rho_c = air_density(env, h_c)
-    wind_u = _mtv(c_nb, wind_velocity(env, t, h_u))
-    wind_c = _mtv(c_nb, wind_velocity(env, t, h_c))
-    r_u = np.zeros(3)
+    wind_velocity_into(env, t, h_u, air)
+    mtv_into(c_nb, air, wind_u)
+    wind_velocity_into(env, t, h_c, air)
+    mtv_into(c_nb, air, wind_c)
+    for i in range(3):
+        r_u[i] = 0.0
+        r_c[i] = 0.0
     r_u[0] = x_u
-    r_c = np.zeros(3)
     r_c[0] = x_c
-    tmp = np.empty(3)
-    _cross(w, r_u, tmp)
-    v_u = v + tmp
-    _cross(w, r_c, tmp)
-    v_c = v + tmp
-    f_u = np.empty(3)
-    t_u = np.empty(3)
-    uav_folded_loads(p, v_u - wind_u, w, rho_u, f_u, t_u)
-    f_c = np.empty(3)
-    t_c = np.empty(3)
-    f_modal = np.empty(6)
-    zeros6 = np.zeros(6)
+    cross_into(w, r_u, tmp)
+    for i in range(3):
+        v_u[i] = v[i] + tmp[i]
+    cross_into(w, r_c, tmp)
+    for i in range(3):
+        v_c[i] = v[i] + tmp[i]
+        rel_u[i] = v_u[i] - wind_u[i]
+        rel_c[i] = v_c[i] - wind_c[i]
+    uav_folded_loads(p, rel_u, w, rho_u, f_u, t_u)
+    modal = work[W.WK_RB_MODAL : W.WK_RB_MODAL + 12]
+    f_modal = modal[0:6]
+    zeros6 = modal[6:12]
+    zeros6[:] = 0.0
     # reduced-order inflation: drag area f S0, apparent mass f^1.5 m_a (factor 1 when off)
     f_infl, df_infl = inflation_factor(
         t, p[L.P_INFL_T0], p[L.P_INFL_TF], p[L.P_INFL_EXP], p[L.P_INFL_F0]
     )
-    chute_loads(
-        p, v_c - wind_c, rho_c, f_infl, False, zeros6, zeros6, f_c, t_c, f_modal
-    )  # no modes
-    kp = np.empty(7)
+    chute_loads(p, rel_c, rho_c, f_infl, False, zeros6, zeros6, f_c, t_c, f_modal)  # no modes
+    kernel = work[W.WK_RB_KERNEL : W.WK_RB_KERNEL + 17]
+    kp = kernel[0:7]
+    loads = kernel[7:16]
+    coords = kernel[16:17]  # the kernel has no coordinates (its one entry is unread)
+    coords[0] = 0.0
     kp[0] = p[L.P_M_TOTAL]
     kp[1] = p[L.P_RB_I_AX]
     kp[2] = p[L.P_RB_I_TR]
@@ -86,36 +114,40 @@ def rhs(t, y, p, env, dydt):
         m_a = chute_apparent_mass(p, rho_c)
         s_a, ds_a = apparent_mass_scale(f_infl, df_infl)
         if ds_a != 0.0 and p[L.P_INFL_MOMENTUM] > 0.5:
-            f_c -= (m_a * ds_a) * (v_c - wind_c)  # momentum of the air taken up
+            for i in range(3):  # momentum of the air taken up
+                f_c[i] -= (m_a * ds_a) * rel_c[i]
         m_a *= s_a
         # reaction on the acceleration relative to the air (+m_a Dw/Dt, body axes)
-        f_c += m_a * _mtv(c_nb, wind_acceleration(env, t, h_c))
+        wind_acceleration_into(env, t, h_c, air)
+        mtv_into(c_nb, air, tmp)
+        for i in range(3):
+            f_c[i] += m_a * tmp[i]
         i_a_ax, i_a_tr = chute_apparent_inertia(p, m_a)
         kp[3] = m_a
         kp[4] = i_a_ax
         kp[5] = i_a_tr
-    loads = np.empty(9)
     g = p[L.P_GRAVITY]
     loads[0] = -g * c_nb[1, 0]
     loads[1] = -g * c_nb[1, 1]
     loads[2] = -g * c_nb[1, 2]
-    loads[3:6] = f_u + f_c
-    m_tot = t_u + t_c
-    _cross(r_u, f_u, tmp)
-    m_tot += tmp
-    _cross(r_c, f_c, tmp)
-    m_tot += tmp
-    loads[6:9] = m_tot
-    mass = np.empty((6, 6))
-    forcing = np.empty(6)
-    mass_forcing(np.zeros(1), y[L.R_V : L.R_V + 6], kp, loads, mass, forcing)
-    udot = _solve_spd(mass, forcing)  # M is symmetric positive definite
-    dydt[L.R_R_CM : L.R_R_CM + 3] = _mv(c_nb, v)
-    qd = np.empty(4)
-    quat_rate(y[L.R_Q : L.R_Q + 4], w, qd)
-    dydt[L.R_Q : L.R_Q + 4] = qd
-    dydt[L.R_V : L.R_V + 6] = udot
-    return _mv(c_nb, f_c), kp[3]
+    for i in range(3):
+        loads[3 + i] = f_u[i] + f_c[i]
+        m_tot[i] = t_u[i] + t_c[i]
+    cross_into(r_u, f_u, tmp)
+    for i in range(3):
+        m_tot[i] += tmp[i]
+    cross_into(r_c, f_c, tmp)
+    for i in range(3):
+        m_tot[i] += tmp[i]
+        loads[6 + i] = m_tot[i]
+    mf = work[W.WK_RB_MASS : W.WK_RB_MASS + 42].reshape((7, 6))
+    mass = mf[:6]
+    forcing = mf[6]
+    mass_forcing(coords, y[L.R_V : L.R_V + 6], kp, loads, mass, forcing)
+    mv_into(c_nb, v, dydt[L.R_R_CM : L.R_R_CM + 3])
+    quat_rate(y[L.R_Q : L.R_Q + 4], w, dydt[L.R_Q : L.R_Q + 4])
+    solve_spd_into(mass, forcing, dydt[L.R_V : L.R_V + 6])  # M is symmetric positive definite
+    return mv_tuple(c_nb, f_c), kp[3]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -159,24 +191,24 @@ def uav_height(y, p, dcm):
 
 
 @numba.njit(cache=True, nogil=True)
-def canopy_point(y, p, r, v):
+def canopy_point(y, p, r, v, work):
     """Ground position and velocity of the canopy centre (``rigid_x_canopy``), m, m/s."""
-    dcm = np.empty((3, 3))
+    dcm = work[W.WK_POINT_DCM : W.WK_POINT_DCM + 9].reshape((3, 3))
     quat_to_dcm(y[L.R_Q : L.R_Q + 4], dcm)
     _body_point(y, dcm, p[L.P_RB_X_CANOPY], r, v)
 
 
 @numba.njit(cache=True, nogil=True)
-def point_acceleration(y, dydt, x, a):
+def point_acceleration(y, dydt, x, a, work):
     """Ground acceleration of the body point ``x`` m along the axis from ``dydt``."""
-    dcm = np.empty((3, 3))
+    dcm = work[W.WK_POINT_DCM : W.WK_POINT_DCM + 9].reshape((3, 3))
     quat_to_dcm(y[L.R_Q : L.R_Q + 4], dcm)
     w0 = y[L.R_W]
     w1 = y[L.R_W + 1]
     w2 = y[L.R_W + 2]
     v = y[L.R_V : L.R_V + 3]
     # dv/dt + w x v + dw/dt x r + w x (w x r), with r = (x, 0, 0)
-    ab = np.empty(3)
+    ab = work[W.WK_POINT_VECTOR : W.WK_POINT_VECTOR + 3]
     ab[0] = dydt[L.R_V] + (w1 * v[2] - w2 * v[1]) - (w1 * w1 + w2 * w2) * x
     ab[1] = dydt[L.R_V + 1] + (w2 * v[0] - w0 * v[2]) + dydt[L.R_W + 2] * x + w0 * w1 * x
     ab[2] = dydt[L.R_V + 2] + (w0 * v[1] - w1 * v[0]) - dydt[L.R_W + 1] * x + w0 * w2 * x
@@ -185,13 +217,13 @@ def point_acceleration(y, dydt, x, a):
 
 
 @numba.njit(cache=True, nogil=True)
-def acceleration_from(y, p, dydt, a):
+def acceleration_from(y, p, dydt, a, work):
     """Ground-frame acceleration ``a`` of the UAV point from ``dydt`` (of :func:`rhs`)."""
-    point_acceleration(y, dydt, p[L.P_RB_X_UAV], a)
+    point_acceleration(y, dydt, p[L.P_RB_X_UAV], a, work)
 
 
 @numba.njit(cache=True, nogil=True)
-def riser_load(t, y, p, env, out):
+def riser_load(t, y, p, env, out, work):
     """Riser force from the payload's momentum balance ``m_payload (a_uav - g)``, N,
     into ``out`` (ground axes); zero without a canopy (the free or falling UAV).
 
@@ -202,9 +234,9 @@ def riser_load(t, y, p, env, out):
         for i in range(3):
             out[i] = 0.0
         return
-    dydt = np.empty(y.shape[0])
-    rhs(t, y, p, env, dydt)
-    acceleration_from(y, p, dydt, out)
+    dydt = work[W.WK_DYDT : W.WK_DYDT + y.shape[0]]
+    rhs(t, y, p, env, dydt, work)
+    acceleration_from(y, p, dydt, out, work)
     out[1] += p[L.P_GRAVITY]
     m_payload = p[L.P_M_UAV] + p[L.P_M_BEARING]
     for i in range(3):
@@ -259,6 +291,6 @@ def positions(y: np.ndarray, p: np.ndarray) -> dict[str, np.ndarray]:
 
 
 @numba.njit(cache=True, nogil=True)
-def oscillators(t, y, p, env, osc):
+def oscillators(t, y, p, env, osc, work):
     """No damped linear oscillators in this model's state (``models/oscillators.py``)."""
     return 0

@@ -33,9 +33,10 @@ from airdropsim.physics.wind import (
     N_WIND_PARAMS,
     W_TURB_ON,
     pack_wind_params,
-    wind_acceleration_at,
-    wind_at,
+    wind_components,
+    wind_into,
 )
+from airdropsim.physics.wind import wind_acceleration_into as _air_acceleration_into
 from airdropsim.physics.wind_profile import (
     N_PROFILE_COLUMNS,
     profile_density,
@@ -52,7 +53,9 @@ __all__ = [
     "sample_environment",
     "stack_environments",
     "wind_acceleration",
+    "wind_acceleration_into",
     "wind_velocity",
+    "wind_velocity_into",
 ]
 
 
@@ -134,37 +137,54 @@ def air_density(env, height_agl):
 
 @numba.njit(cache=True, nogil=True)
 def wind_velocity(env, t, height_agl):
-    """Ground-frame wind velocity (3,) at time ``t`` (s) and ``height_agl`` (m), m/s.
+    """:func:`wind_velocity_into` as a new (3,) array, m/s (off the integrator's hot
+    path: output columns, hand-offs)."""
+    out = np.empty(3)
+    wind_velocity_into(env, t, height_agl, out)
+    return out
 
-    The steady wind with its shear (``physics.wind.wind_at``; zero speed when a profile
-    replaces it) plus the profile's wind (``physics.wind_profile.profile_wind``), the
-    gust and the turbulence.
+
+@numba.njit(cache=True, nogil=True)
+def wind_velocity_into(env, t, height_agl, out):
+    """Ground-frame wind velocity at time ``t`` (s) and ``height_agl`` (m) into ``out``
+    (3,), m/s.
+
+    The steady wind with its shear (``physics.wind.wind_components``; zero speed when a
+    profile replaces it) plus the profile's wind (``physics.wind_profile.profile_wind``),
+    the gust and the turbulence.
     """
-    w = wind_at(t, height_agl, env.wind, env.turb_t0, env.turb_dt, env.turbulence)
+    wind_into(t, height_agl, env.wind, env.turb_t0, env.turb_dt, env.turbulence, out)
     if env.profile_levels > 0.5:
         px, py, pz = profile_wind(height_agl, env.profile, int(env.profile_levels))
-        w[0] += px
-        w[1] += py
-        w[2] += pz
-    return w
+        out[0] += px
+        out[1] += py
+        out[2] += pz
 
 
 @numba.njit(cache=True, nogil=True)
 def wind_acceleration(env, t, height_agl):
-    """Ground-frame acceleration of the air (3,) at ``t`` and ``height_agl``, m/s^2.
+    """:func:`wind_acceleration_into` as a new (3,) array, m/s^2."""
+    out = np.empty(3)
+    wind_acceleration_into(env, t, height_agl, out)
+    return out
 
-    The material derivative ``Dw/Dt`` of :func:`wind_velocity`
-    (``physics.wind.wind_acceleration_at``), with a profile's convective part
+
+@numba.njit(cache=True, nogil=True)
+def wind_acceleration_into(env, t, height_agl, out):
+    """Ground-frame acceleration of the air at ``t`` and ``height_agl`` into ``out``
+    (3,), m/s^2.
+
+    The material derivative ``Dw/Dt`` of :func:`wind_velocity_into`
+    (``physics.wind.wind_acceleration_into``), with a profile's convective part
     ``w_y d(profile)/dh`` (its vertical air velocity is the gust's and the turbulence's).
     """
-    a = wind_acceleration_at(t, height_agl, env.wind, env.turb_t0, env.turb_dt, env.turbulence)
+    _air_acceleration_into(t, height_agl, env.wind, env.turb_t0, env.turb_dt, env.turbulence, out)
     if env.profile_levels > 0.5:
-        w_up = wind_at(t, height_agl, env.wind, env.turb_t0, env.turb_dt, env.turbulence)[1]
+        w_up = wind_components(t, height_agl, env.wind, env.turb_t0, env.turb_dt, env.turbulence)[1]
         if w_up != 0.0:
             gx, gz = profile_wind_gradient(height_agl, env.profile, int(env.profile_levels))
-            a[0] += w_up * gx
-            a[2] += w_up * gz
-    return a
+            out[0] += w_up * gx
+            out[2] += w_up * gz
 
 
 @numba.njit(cache=True, nogil=True)

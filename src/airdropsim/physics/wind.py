@@ -17,10 +17,12 @@ Contents
   MIL-F-8785C Dryden turbulence (written in :mod:`airdropsim.physics.dryden`, exported
   here with the rest of the wind);
 * :func:`one_minus_cosine_gust` -- the discrete "1 - cosine" gust;
-* :func:`wind_at`, :func:`pack_wind_params` -- the compiled evaluator used inside the
-  integration loop and the packing of its flat parameter array;
-* :func:`wind_acceleration_at` -- the acceleration of the air that :func:`wind_at`
-  describes (its material derivative), for the apparent-mass reaction.
+* :func:`wind_components`, :func:`pack_wind_params` -- the compiled evaluator used
+  inside the integration loop (its scalars; :func:`wind_into` writes them into a given
+  array, :func:`wind_at` returns a new one) and the packing of its flat parameter array;
+* :func:`wind_acceleration_into` -- the acceleration of the air that
+  :func:`wind_components` describes (its material derivative), for the apparent-mass
+  reaction (:func:`wind_acceleration_at`: as a new array).
 
 References
 ----------
@@ -85,7 +87,10 @@ __all__ = [
     "one_minus_cosine_gust",
     "pack_wind_params",
     "wind_at",
+    "wind_components",
+    "wind_into",
     "wind_acceleration_at",
+    "wind_acceleration_into",
 ]
 
 
@@ -386,6 +391,24 @@ def _shear_code(shear_model):
 
 @numba.njit(cache=True, nogil=True)
 def wind_at(t, height_agl, wind_params, turb_t0, turb_dt, turb_table):
+    """:func:`wind_components` as a new (3,) array, m/s (for callers outside the
+    integrator's hot path)."""
+    out = np.empty(3)
+    wind_into(t, height_agl, wind_params, turb_t0, turb_dt, turb_table, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def wind_into(t, height_agl, wind_params, turb_t0, turb_dt, turb_table, out):
+    """:func:`wind_components` written into ``out`` (3,), m/s: no allocation."""
+    x, y, z = wind_components(t, height_agl, wind_params, turb_t0, turb_dt, turb_table)
+    out[0] = x
+    out[1] = y
+    out[2] = z
+
+
+@numba.njit(cache=True, nogil=True)
+def wind_components(t, height_agl, wind_params, turb_t0, turb_dt, turb_table):
     """Ground-frame wind velocity at time ``t`` and height ``height_agl``.
 
     Sum of the sheared steady wind, the discrete 1-cosine gust pulse and, when
@@ -410,8 +433,8 @@ def wind_at(t, height_agl, wind_params, turb_t0, turb_dt, turb_table):
 
     Returns
     -------
-    numpy.ndarray
-        Shape (3,), wind (air) velocity in the ground frame, m/s.
+    tuple of float
+        ``(x, y, z)``: wind (air) velocity in the ground frame, m/s.
 
     References
     ----------
@@ -424,20 +447,27 @@ def wind_at(t, height_agl, wind_params, turb_t0, turb_dt, turb_table):
         height_agl, int(p[W_SHEAR_MODEL]), p[W_SHEAR_REF_HEIGHT], p[W_SHEAR_ALPHA], p[W_SHEAR_Z0]
     )
     gust = _gust_pulse(t - p[W_GUST_START_TIME], p[W_GUST_AMPLITUDE], p[W_GUST_DURATION])
-    out = np.empty(3)
-    out[0] = factor * wx + gust * p[W_GUST_DIR_X]
-    out[1] = gust * p[W_GUST_DIR_Y]
-    out[2] = factor * wz + gust * p[W_GUST_DIR_Z]
+    x = factor * wx + gust * p[W_GUST_DIR_X]
+    y = gust * p[W_GUST_DIR_Y]
+    z = factor * wz + gust * p[W_GUST_DIR_Z]
     if p[W_TURB_ON] != 0.0:
         tx, ty, tz = table_value(t, turb_t0, turb_dt, turb_table)
-        out[0] += tx
-        out[1] += ty
-        out[2] += tz
-    return out
+        x += tx
+        y += ty
+        z += tz
+    return x, y, z
 
 
 @numba.njit(cache=True, nogil=True)
 def wind_acceleration_at(t, height_agl, wind_params, turb_t0, turb_dt, turb_table):
+    """:func:`wind_acceleration_into` as a new (3,) array, m/s^2."""
+    out = np.empty(3)
+    wind_acceleration_into(t, height_agl, wind_params, turb_t0, turb_dt, turb_table, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def wind_acceleration_into(t, height_agl, wind_params, turb_t0, turb_dt, turb_table, out):
     """Ground-frame acceleration of the air at time ``t`` and height ``height_agl``.
 
     The material derivative ``Dw/Dt = dw/dt + (w . grad) w`` of the wind of
@@ -456,12 +486,9 @@ def wind_acceleration_at(t, height_agl, wind_params, turb_t0, turb_dt, turb_tabl
     Parameters
     ----------
     t, height_agl, wind_params, turb_t0, turb_dt, turb_table
-        As :func:`wind_at`.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (3,), acceleration of the air in the ground frame, m/s^2.
+        As :func:`wind_components`.
+    out : numpy.ndarray
+        Shape (3,), filled with the acceleration of the air in the ground frame, m/s^2.
 
     References
     ----------
@@ -470,7 +497,8 @@ def wind_acceleration_at(t, height_agl, wind_params, turb_t0, turb_dt, turb_tabl
     the acceleration relative to the fluid's ``Du/Dt``).
     """
     p = wind_params
-    out = np.zeros(3)
+    for k in range(3):
+        out[k] = 0.0
     # discrete gust: rate of the full pulse, and its vertical air velocity
     tau = t - p[W_GUST_START_TIME]
     amp = p[W_GUST_AMPLITUDE]
@@ -500,4 +528,3 @@ def wind_acceleration_at(t, height_agl, wind_params, turb_t0, turb_dt, turb_tabl
         wx, wz = _steady_components(p[W_SPEED], p[W_FROM_HEADING])
         out[0] += w_up * grad * wx
         out[2] += w_up * grad * wz
-    return out

@@ -1,0 +1,137 @@
+"""Small dense linear algebra of the right-hand sides, in plain loops (compiled).
+
+numba sends ``@`` on small arrays to BLAS; at the size of a right-hand side (3-vectors,
+3x3 direction cosines, a 6x6 or 10x10 mass matrix) the call costs more than the
+arithmetic, and it allocates its result.  These helpers write into arrays the caller
+gives (views of the scratch vector, ``models/work.py``) or return tuples of floats, so
+they allocate nothing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba.np.linalg import _LAPACK
+
+__all__ = [
+    "cross_into",
+    "mtv_into",
+    "mv_into",
+    "mv_tuple",
+    "solve_lu_into",
+    "solve_spd",
+    "solve_spd_into",
+]
+
+#: LAPACK's ``dgesv`` as numba's own ``np.linalg.solve`` calls it (numba's internal
+#: binding, ``numba.np.linalg._LAPACK``; the symbol numba's helper library exports).
+_XGESV = _LAPACK().numba_xgesv(numba.float64)
+_KIND_DOUBLE = ord("d")
+
+
+@numba.njit(cache=True, nogil=True)
+def cross_into(a, b, out):
+    """``out = a x b`` for 3-vectors."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@numba.njit(cache=True, nogil=True)
+def mv_into(a, x, out):
+    """``out = a @ x`` for a 3x3 ``a`` and a 3-vector ``x``."""
+    for i in range(3):
+        out[i] = a[i, 0] * x[0] + a[i, 1] * x[1] + a[i, 2] * x[2]
+
+
+@numba.njit(cache=True, nogil=True)
+def mv_tuple(a, x):
+    """``a @ x`` for a 3x3 ``a`` and a 3-vector ``x``, as a tuple of three floats."""
+    return (
+        a[0, 0] * x[0] + a[0, 1] * x[1] + a[0, 2] * x[2],
+        a[1, 0] * x[0] + a[1, 1] * x[1] + a[1, 2] * x[2],
+        a[2, 0] * x[0] + a[2, 1] * x[1] + a[2, 2] * x[2],
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def mtv_into(a, x, out):
+    """``out = a.T @ x`` for a 3x3 ``a`` and a 3-vector ``x``."""
+    for i in range(3):
+        out[i] = a[0, i] * x[0] + a[1, i] * x[1] + a[2, i] * x[2]
+
+
+@numba.njit(cache=True, nogil=True)
+def solve_spd(a, b):
+    """Solve ``a x = b`` for a symmetric positive-definite ``a`` (a new ``x``)."""
+    x = np.empty(b.shape[0])
+    solve_spd_into(a, b, x)
+    return x
+
+
+@numba.njit(cache=True, nogil=True)
+def solve_spd_into(a, b, x):
+    """Solve ``a x = b`` for a symmetric positive-definite ``a`` (Cholesky, in place).
+
+    The mass matrix of the Kane equations is symmetric positive definite (a kinetic
+    energy metric), so a Cholesky factorisation replaces LAPACK's pivoted LU: it reads
+    the lower triangle of ``a`` only and overwrites it with the factor; the solution
+    goes into ``x`` (e.g. a slice of ``dydt``).  A matrix that is not positive definite
+    gives NaN (a failed sample, not an exception).
+    """
+    n = b.shape[0]
+    for j in range(n):
+        s = a[j, j]
+        for k in range(j):
+            s -= a[j, k] * a[j, k]
+        if not s > 0.0:
+            x[:] = np.nan
+            return
+        d = math.sqrt(s)
+        a[j, j] = d
+        for i in range(j + 1, n):
+            s = a[i, j]
+            for k in range(j):
+                s -= a[i, k] * a[j, k]
+            a[i, j] = s / d
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= a[i, k] * x[k]
+        x[i] = s / a[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= a[k, i] * x[k]
+        x[i] = s / a[i, i]
+
+
+@numba.njit(cache=True, nogil=True)
+def solve_lu_into(a, b, work, x):
+    """Solve ``a x = b`` (a general square ``a``) as ``np.linalg.solve`` does, into ``x``.
+
+    The same LAPACK ``dgesv`` call on the same column-major copy of ``a``, so the same
+    numbers to the bit, but on copies in ``work`` (at least ``n * n + (n + 1) // 2``
+    entries: the matrix and the 32-bit pivots) instead of new arrays.  Raises
+    ``LinAlgError`` as ``np.linalg.solve`` does for a non-finite or singular system.
+    """
+    n = b.shape[0]
+    for i in range(n):
+        for j in range(n):
+            if not np.isfinite(a[i, j]):
+                raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+    for i in range(n):
+        if not np.isfinite(b[i]):
+            raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+    a_f = work[: n * n].reshape((n, n))  # row-major a^T: a in column-major order
+    for i in range(n):
+        for j in range(n):
+            a_f[j, i] = a[i, j]
+    for i in range(n):
+        x[i] = b[i]
+    pivots = work[n * n : n * n + (n + 1) // 2].view(np.int32)
+    info = _XGESV(_KIND_DOUBLE, n, 1, a_f.ctypes, n, pivots.ctypes, x.ctypes, n)
+    if info > 0:
+        raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
