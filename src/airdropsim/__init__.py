@@ -7,6 +7,7 @@ Monte Carlo dispersion.
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 __version__ = "0.1.0"
@@ -38,3 +39,8 @@ def _numba_cache_dir() -> str:
 
 if "NUMBA_CACHE_DIR" not in os.environ:
     os.environ["NUMBA_CACHE_DIR"] = _numba_cache_dir()
+    if "numba" in sys.modules:
+        # numba read its environment when it was imported, before this package (a
+        # script that imports numba first): without this it would cache next to the
+        # sources, by file, and load a kernel whose callees in other files changed
+        sys.modules["numba"].core.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]

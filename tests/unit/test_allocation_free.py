@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 
+import numba
 import numpy as np
 import pytest
 from numba.core.runtime import _nrt_python as nrt
@@ -84,6 +85,14 @@ def test_every_registered_model_has_a_case():
     assert set(CASES) == set(MODELS)
 
 
+@numba.njit(nogil=True)
+def _calls(model_id, times, y, p, env, dydt, work):
+    """The right-hand side at each of ``times``, called from compiled code as the
+    integrator calls it (a call from Python also counts the arguments' conversion)."""
+    for t in times:
+        rk45.evaluate(model_id, t, y, p, env, dydt, work)
+
+
 @pytest.mark.parametrize("name", sorted(MODELS))
 def test_a_right_hand_side_call_allocates_nothing(name):
     spec = MODELS[name]
@@ -91,14 +100,17 @@ def test_a_right_hand_side_call_allocates_nothing(name):
     d = np.empty_like(y)
     work = new_work()
     times = t + np.linspace(0.0, 3.0, 25)  # wings deploying, gust on and off, turbulence
-    rk45.evaluate(spec.model_id, t, y, p, env, d, work)  # warm-up
+    _calls(spec.model_id, times[:1], y, p, env, d, work)  # compile, warm up
     with _counting() as allocated:
         before = allocated()
-        for ti in times:
-            rk45.evaluate(spec.model_id, float(ti), y, p, env, d, work)
-        calls = allocated() - before
+        _calls(spec.model_id, times[:1], y, p, env, d, work)
+        one = allocated() - before  # the call from Python and one right-hand side
+        before = allocated()
+        _calls(spec.model_id, times, y, p, env, d, work)
+        many = allocated() - before
     assert np.all(np.isfinite(d))
-    assert calls == 0, f"{name}: {calls / len(times):.1f} allocations per right-hand-side call"
+    per_call = (many - one) / (len(times) - 1)
+    assert many == one, f"{name}: {per_call:.1f} allocations per right-hand-side call"
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))
