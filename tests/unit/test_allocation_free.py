@@ -27,6 +27,7 @@ from airdropsim.integrate.handoffs import free_uav_params
 from airdropsim.models import criteria
 from airdropsim.models import flight as F
 from airdropsim.models import flight_params as FP
+from airdropsim.models import layout as L
 from airdropsim.models.air import environment
 from airdropsim.models.params import pack_params
 from airdropsim.models.registry import MODELS
@@ -66,7 +67,9 @@ def _cases():
         cases[name] = (MODELS[name].initial_state(s, p, env), p, env, 0.7, EVENT_NONE, None)
     y_rigid = MODELS["rigid"].initial_state(s, p, env)
     y_pack = np.concatenate([y_rigid, y_rigid[0:3] + [0.3, 0.1, 0.0], np.zeros(3)])
-    cases["pack"] = (y_pack, free_uav_params(p), env, 0.7, EVENT_LINE_STRETCH, None)
+    p_pack = free_uav_params(p)
+    p_pack[L.P_L_ADDED] = 1.0e6  # lines that never come taut: the event is only watched
+    cases["pack"] = (y_pack, p_pack, env, 0.7, EVENT_LINE_STRETCH, None)
     y = np.zeros(F.FLIGHT_STATE_SIZE)
     y[F.F_Q] = 1.0
     y[F.F_R + 1] = 200.0
