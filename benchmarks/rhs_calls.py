@@ -64,8 +64,10 @@ def main() -> None:
             _calls(spec.model_id, 0.7, y, p, env, d, work, args.calls)
             best = min(best, time.process_time() - c0)
         a0 = nrt.memsys_get_stats_alloc()
+        _calls(spec.model_id, 0.7, y, p, env, d, work, 0)  # the call from Python alone
+        a1 = nrt.memsys_get_stats_alloc()
         _calls(spec.model_id, 0.7, y, p, env, d, work, 1000)
-        per_call = (nrt.memsys_get_stats_alloc() - a0) / 1000
+        per_call = ((nrt.memsys_get_stats_alloc() - a1) - (a1 - a0)) / 1000
         counts = []
         for steps in (10, 40, 140):
             a0 = nrt.memsys_get_stats_alloc()
