@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from airdropsim.models.layout import MULTIBODY_STATE_SIZE
 from airdropsim.physics.layout import Layout
 
 __all__ = ["WORK", "WORK_SIZE", "new_work"]
@@ -59,7 +60,7 @@ WK_FL_SOLVE = WORK.add("fl_solve", 36 + 3)  # LAPACK's copy of the matrix, its p
 # --- readouts of a state (acceleration, canopy point, riser force) --------------------
 WK_POINT_DCM = WORK.add("point_dcm", 9)
 WK_POINT_VECTOR = WORK.add("point_vector", 3)
-WK_DYDT = WORK.add("dydt", 34)  # a state derivative (the largest state: multibody's)
+WK_DYDT = WORK.add("dydt", MULTIBODY_STATE_SIZE)  # a state derivative (the largest state)
 
 # --- the UAV's motion for the criteria signals and the monitors ------------------------
 WK_MOTION_DCM = WORK.add("motion_dcm", 9)
