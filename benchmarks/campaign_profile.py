@@ -3,7 +3,8 @@
 Runs the reference campaign's samples in this process (no chunk files, no workers),
 ``--samples`` per case, and prints for each case the CPU time per sample of
 
-* drawing and validating the sample scenarios (``chunks.sample_scenario``);
+* drawing and validating the sample scenarios, all of a case's samples as one chunk
+  (``chunks.sample_scenarios``, as ``run_chunk`` does);
 * the phase plan: the compiled integration (``integrate_batch``, summed over the
   plan's segments) and the Python of the plan (start states, hand-offs, records);
 * the rows of ``samples.csv`` (``samples._row``);
@@ -27,7 +28,7 @@ import numba
 import numpy as np
 
 from airdropsim.analysis.montecarlo import samples
-from airdropsim.analysis.montecarlo.chunks import sample_scenario
+from airdropsim.analysis.montecarlo.chunks import sample_scenarios
 from airdropsim.integrate import batch
 from airdropsim.scenario.load import reference_scenario
 
@@ -58,7 +59,7 @@ class _Clock:
 def profile(overrides, end_point, n, threads):
     base = reference_scenario(overrides)
     c = time.process_time()
-    scenarios = [sample_scenario(base, 7, i)[1] for i in range(n)]
+    scenarios = sample_scenarios(base, 7, range(n))[1]
     draw_cpu = time.process_time() - c
     samples.simulate_samples(scenarios[:4], end_point=end_point, threads=threads)  # warm
     clock = _Clock()

@@ -4,11 +4,11 @@ Every update of a predictor flies some of these samples from the current estimat
 parameters (canopy drag, masses, release-mechanism delay, ...: the scenario's
 ``[dispersion]``), their air (each sample's own turbulence seed when the scenario has
 turbulence) and their wind (the prior: the scenario's wind with its dispersion, used
-until the history gives a settled wind estimate).  Drawing and validating a sample
-scenario takes milliseconds, far too long to repeat inside a 200 ms update, so the pool
-is drawn once (sample ``k`` is the Monte Carlo campaign's sample ``k`` of the pool seed,
-``analysis.montecarlo.sample_scenario``); a draw that breaks a scenario bound is
-replaced by the next index.
+until the history gives a settled wind estimate).  Drawing and checking the sample
+scenarios and packing their parameters and air is too long to repeat inside a 200 ms
+update, so the pool is drawn once (sample ``k`` is the Monte Carlo campaign's sample
+``k`` of the pool seed, ``analysis.montecarlo.sample_scenarios``, drawn ``size`` at a
+time); a draw that breaks a scenario bound is replaced by the next index.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from airdropsim.analysis.montecarlo import deterministic, sample_scenario
+from airdropsim.analysis.montecarlo import deterministic, sample_scenarios
 from airdropsim.models.air import environment
 from airdropsim.models.params import pack_params
 from airdropsim.physics.environment import EnvironmentBatch, stack_environments
@@ -76,11 +76,12 @@ def draw_pool(scenario: Scenario, size: int, seed: int, duration: float) -> Samp
                 f"dispersion: only {len(scenarios)} of {k} draws are valid scenarios; "
                 "narrow the dispersion"
             )
-        _, sample, _ = sample_scenario(scenario, seed, k)
-        if sample is not None:
-            scenarios.append(sample)
-            indices.append(k)
-        k += 1
+        _, drawn, _ = sample_scenarios(scenario, seed, range(k, k + size))
+        for i, sample in enumerate(drawn):
+            if sample is not None and len(scenarios) < size:
+                scenarios.append(sample)
+                indices.append(k + i)
+        k += size
     envs = stack_environments([environment(s, duration) for s in scenarios])
     params = np.stack([pack_params(s) for s in scenarios])
     return SamplePool(scenarios, params, envs, np.array(indices, dtype=np.int64))

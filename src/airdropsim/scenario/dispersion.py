@@ -89,7 +89,9 @@ __all__ = [
     "Uniform",
     "apply_draws",
     "check_spec",
+    "draw_chunk",
     "draw_sample",
+    "draws_of",
     "nominal_notes",
     "nominal_values",
     "parse_distribution",
@@ -363,17 +365,41 @@ def nominal_values(scenario: Any) -> dict[str, float]:
     }
 
 
+def draw_chunk(
+    spec: dict[str, Any], nominal: dict[str, float], seed: int, indices: Any
+) -> np.ndarray:
+    """The values of samples ``indices``: row ``i`` holds sample ``indices[i]``'s draws.
+
+    Each sample takes one uniform per entry from its own generator (:func:`sample_rng`),
+    in the order of the spec; each entry's column goes through its inverse CDF at once.
+    Returns a float array (len(indices), len(spec)); an ``independent()`` seed is a
+    whole number below 2**53, exact in float64 (:func:`draws_of` makes it an int).
+    """
+    import numpy as np
+
+    u = np.empty((len(indices), len(spec)))
+    for i, k in enumerate(indices):
+        u[i] = sample_rng(seed, k).random(len(spec))
+    u = np.maximum(u, _U_MIN)
+    out = np.empty_like(u)
+    for j, (key, dist) in enumerate(spec.items()):
+        out[:, j] = dist.ppf(u[:, j], nominal[key])
+    return out
+
+
+def draws_of(spec: dict[str, Any], row: Any) -> dict[str, float]:
+    """One sample's row of :func:`draw_chunk` as ``{key: value}`` (an int for a seed)."""
+    return {
+        key: int(v) if isinstance(dist, Independent) else float(v)
+        for (key, dist), v in zip(spec.items(), row, strict=True)
+    }
+
+
 def draw_sample(
     spec: dict[str, Any], nominal: dict[str, float], seed: int, index: int
 ) -> dict[str, float]:
     """The values of sample ``index``: one uniform per entry, through its inverse CDF."""
-    rng = sample_rng(seed, index)
-    u = rng.random(len(spec))
-    out = {}
-    for j, (key, dist) in enumerate(spec.items()):
-        value = dist.ppf(max(float(u[j]), _U_MIN), nominal[key])
-        out[key] = value if isinstance(dist, Independent) else float(value)
-    return out
+    return draws_of(spec, draw_chunk(spec, nominal, seed, [index])[0])
 
 
 def apply_draws(data: dict[str, Any], draws: dict[str, float]) -> dict[str, Any]:

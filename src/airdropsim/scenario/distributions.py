@@ -1,10 +1,11 @@
 """The distributions of a dispersion spec, each with its inverse cumulative distribution.
 
 ``normal``, ``uniform``, ``truncnormal``, ``circnormal`` and ``independent``, as pydantic
-models discriminated by ``dist`` (:data:`Distribution`); each maps one uniform variate
-``u`` and the nominal value to a draw (``ppf``) and prints itself in the short form the
-spec accepts.  The spec that uses them and how samples draw are described in
-:mod:`airdropsim.scenario.dispersion`.
+models discriminated by ``dist`` (:data:`Distribution`); each maps an array of uniform
+variates ``u`` and the nominal value to draws elementwise (``ppf``: the draws of one
+spec entry for a chunk of samples at once, each element exactly what the scalar formula
+gives) and prints itself in the short form the spec accepts.  The spec that uses them
+and how samples draw are described in :mod:`airdropsim.scenario.dispersion`.
 
 References
 ----------
@@ -16,7 +17,7 @@ relative precision.
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -32,18 +33,27 @@ __all__ = [
 ]
 
 
-def ndtr(x: float) -> float:
-    """Standard normal CDF (``scipy.special.ndtr``, imported on first use)."""
+def ndtr(x: Any) -> Any:
+    """Standard normal CDF (``scipy.special.ndtr``, imported on first use), elementwise."""
     from scipy.special import ndtr as f
 
-    return float(f(x))
+    return f(x)
 
 
-def ndtri(p: float) -> float:
-    """Standard normal quantile (``scipy.special.ndtri``, imported on first use)."""
+def ndtri(p: Any) -> Any:
+    """Standard normal quantile (``scipy.special.ndtri``, imported on first use),
+    elementwise."""
     from scipy.special import ndtri as f
 
-    return float(f(p))
+    return f(p)
+
+
+def _clip(x: Any, lo: float, hi: float) -> Any:
+    """``min(max(x, lo), hi)`` elementwise, keeping ``x`` on ties (as Python's min/max)."""
+    import numpy as np
+
+    y = np.where(lo > x, lo, x)
+    return np.where(hi < y, hi, y)
 
 
 class _Dist(BaseModel):
@@ -68,9 +78,9 @@ class Normal(_Dist):
     def to_text(self) -> str:
         return f"normal({_num(self.mean)}, {_num(self.sd)})"
 
-    def ppf(self, u: float, nominal: float) -> float:
+    def ppf(self, u: Any, nominal: float) -> Any:
         mu = nominal if self.mean == "nominal" else float(self.mean)
-        return mu + self.sd * float(ndtri(u))
+        return mu + self.sd * ndtri(u)
 
 
 class Uniform(_Dist):
@@ -89,7 +99,7 @@ class Uniform(_Dist):
     def to_text(self) -> str:
         return f"uniform({_num(self.lo)}, {_num(self.hi)})"
 
-    def ppf(self, u: float, nominal: float) -> float:
+    def ppf(self, u: Any, nominal: float) -> Any:
         return self.lo + (self.hi - self.lo) * u
 
 
@@ -131,20 +141,21 @@ class TruncNormal(_Dist):
                 f"the normal about {mu:g} with sd {self.sd:g}"
             )
 
-    def ppf(self, u: float, nominal: float) -> float:
+    def ppf(self, u: Any, nominal: float) -> Any:
+        import numpy as np
+
         mu = nominal if self.mean == "nominal" else float(self.mean)
         if self.sd == 0.0:
-            return mu
+            return np.full(np.shape(u), mu)
         a, b = (self.lo - mu) / self.sd, (self.hi - mu) / self.sd
         mirrored = a > 0
         if mirrored:  # right tail: draw -x from the mirrored (left-tail) problem
             a, b, u = -b, -a, 1.0 - u
         fa, fb = float(ndtr(a)), float(ndtr(b))
-        z = float(ndtri(fa + u * (fb - fa)))
-        z = min(max(z, a), b)  # rounding at the ends
+        z = _clip(ndtri(fa + u * (fb - fa)), a, b)  # rounding at the ends
         if mirrored:
             z = -z
-        return min(max(mu + self.sd * z, self.lo), self.hi)
+        return _clip(mu + self.sd * z, self.lo, self.hi)
 
 
 class CircNormal(_Dist):
@@ -162,9 +173,9 @@ class CircNormal(_Dist):
         mean = "" if self.mean == "nominal" else f", mean={_num(self.mean)}"
         return f"circnormal(sd={_num(self.sd)}{mean})"
 
-    def ppf(self, u: float, nominal: float) -> float:
+    def ppf(self, u: Any, nominal: float) -> Any:
         mu = nominal if self.mean == "nominal" else float(self.mean)
-        return (mu + self.sd * float(ndtri(u)) + 180.0) % 360.0 - 180.0
+        return (mu + self.sd * ndtri(u) + 180.0) % 360.0 - 180.0
 
 
 class Independent(_Dist):
@@ -175,8 +186,10 @@ class Independent(_Dist):
     def to_text(self) -> str:
         return "independent()"
 
-    def ppf(self, u: float, nominal: float) -> int:
-        return int(u * 2.0**53)  # exact in a float64 column
+    def ppf(self, u: Any, nominal: float) -> Any:
+        import numpy as np
+
+        return np.trunc(u * 2.0**53)  # whole numbers below 2**53: exact in float64
 
 
 Distribution = Annotated[

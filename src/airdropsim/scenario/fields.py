@@ -11,10 +11,18 @@ from datetime import UTC, datetime
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
+from pydantic.fields import FieldInfo
 
 from airdropsim.scenario.errors import ScenarioError
 
-__all__ = ["ScenarioTable", "_f", "check_in_range", "check_triangle", "parse_utc"]
+__all__ = [
+    "ScenarioTable",
+    "_f",
+    "check_in_range",
+    "check_triangle",
+    "field_bounds",
+    "parse_utc",
+]
 
 
 def _f(default: Any, unit: str, description: str, source: str = "", **bounds: Any) -> Any:
@@ -66,6 +74,28 @@ _BOUND_WORDS = (
 )
 
 
+def field_bounds(field: FieldInfo) -> list[tuple[str, Any, Any]] | None:
+    """The ``gt``/``ge``/``lt``/``le`` bounds of a schema field, as ``(words, holds,
+    bound)``.
+
+    ``holds(value, bound)`` is the rule (it takes numbers or numpy arrays elementwise),
+    ``words`` its wording in the schema's error (``"greater than or equal to"``).  None
+    when the field has any other constraint (a length, a pattern, ...), which only full
+    validation checks.
+    """
+    out = []
+    for constraint in field.metadata:
+        found = [
+            (words, holds, getattr(constraint, attr))
+            for attr, words, holds in _BOUND_WORDS
+            if hasattr(constraint, attr)
+        ]
+        if not found:
+            return None
+        out.extend(found)
+    return out
+
+
 def check_in_range(name: str, value: float, table: type[BaseModel], field: str) -> float:
     """``value`` of the command-line option ``name`` within the bounds of ``table.field``.
 
@@ -77,11 +107,7 @@ def check_in_range(name: str, value: float, table: type[BaseModel], field: str) 
     where = f"{table.__name__.lower()}.{field}"
     if not math.isfinite(value):
         raise ScenarioError(f"{name}: must be a finite number (NaN and inf are not allowed)")
-    for constraint in table.model_fields[field].metadata:
-        for attr, words, holds in _BOUND_WORDS:
-            bound = getattr(constraint, attr, None)
-            if bound is not None and not holds(value, bound):
-                raise ScenarioError(
-                    f"{name}: Input should be {words} {bound:g} (the range of {where})"
-                )
+    for words, holds, bound in field_bounds(table.model_fields[field]) or []:
+        if not holds(value, bound):
+            raise ScenarioError(f"{name}: Input should be {words} {bound:g} (the range of {where})")
     return value

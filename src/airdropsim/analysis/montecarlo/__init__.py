@@ -28,6 +28,7 @@ from airdropsim.analysis.montecarlo.chunks import (
     run_nominal,
     run_one,
     sample_scenario,
+    sample_scenarios,
 )
 from airdropsim.analysis.montecarlo.executors import check_options, parse_cluster, plan_workers
 from airdropsim.analysis.montecarlo.samples import END_POINTS, FAILURES, simulate_samples
@@ -54,6 +55,7 @@ __all__ = [
     "run_nominal",
     "run_one",
     "sample_scenario",
+    "sample_scenarios",
     "simulate_samples",
     "summarize",
 ]

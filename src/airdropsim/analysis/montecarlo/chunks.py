@@ -1,8 +1,9 @@
 """A campaign's identity, its samples' draws, and one chunk of samples as plain data.
 
 Sample ``k`` of a campaign with seed ``S`` is the deterministic scenario with the draws of
-``SeedSequence(S)`` child ``k`` written in and validated (``scenario/dispersion.py``); a
-draw that breaks a scenario bound makes the sample an ``invalid_draw``.  A chunk is the
+``SeedSequence(S)`` child ``k`` written in and validated (``scenario/dispersion.py``; a
+chunk's samples are drawn and checked together, ``scenario/sampling.py``); a draw that
+breaks a scenario bound makes the sample an ``invalid_draw``.  A chunk is the
 samples ``start .. stop-1``, one batch of the plan (``samples.simulate_samples``) and one
 task of an executor; its result is a dict of columns in index order.
 """
@@ -26,8 +27,9 @@ from airdropsim.analysis.montecarlo.samples import (
 )
 from airdropsim.integrate.engines import ENGINES
 from airdropsim.models.registry import get_model
-from airdropsim.scenario.dispersion import apply_draws, check_spec, draw_sample, nominal_values
-from airdropsim.scenario.load import ScenarioError, validate, validate_sample
+from airdropsim.scenario.dispersion import check_spec, draws_of
+from airdropsim.scenario.load import validate
+from airdropsim.scenario.sampling import ChunkSampler
 from airdropsim.scenario.schema import Scenario
 
 __all__ = [
@@ -40,6 +42,7 @@ __all__ = [
     "run_nominal",
     "run_one",
     "sample_scenario",
+    "sample_scenarios",
 ]
 
 DEFAULT_CHUNK_SIZE = 256
@@ -118,12 +121,9 @@ class Campaign:
 
 
 @functools.lru_cache(maxsize=8)
-def _base(scenario_json: str) -> tuple[Scenario, dict[str, Any], dict[str, float]]:
-    """Validated base scenario, its dict without dispersion, and the nominal values."""
-    base = validate(json.loads(scenario_json))
-    data = base.to_dict()
-    data["dispersion"] = {}
-    return base, data, nominal_values(base)
+def _sampler(scenario_json: str) -> ChunkSampler:
+    """The samples of a scenario (as JSON text): its spec prepared once."""
+    return ChunkSampler(validate(json.loads(scenario_json)))
 
 
 def deterministic(scenario: Scenario) -> Scenario:
@@ -133,16 +133,26 @@ def deterministic(scenario: Scenario) -> Scenario:
     return validate(data)
 
 
+def sample_scenarios(
+    scenario: Scenario, seed: int, indices: Any
+) -> tuple[np.ndarray, list[Scenario | None], list[str]]:
+    """The draws of samples ``indices`` (a row each, in the order of the spec) and their
+    scenarios (None with the one-line reason for an invalid draw)."""
+    return _chunk(_sampler(json.dumps(scenario.to_dict())), seed, indices)
+
+
+def _chunk(sampler: ChunkSampler, seed: int, indices: Any):
+    draws = sampler.draw(seed, indices)
+    scenarios, reasons = sampler.scenarios(draws)
+    return draws, scenarios, reasons
+
+
 def sample_scenario(
     scenario: Scenario, seed: int, index: int
 ) -> tuple[dict[str, float], Scenario | None, str]:
     """The draws of sample ``index`` and its scenario (None with the reason if invalid)."""
-    base, data, nominal = _base(json.dumps(scenario.to_dict()))
-    draws = draw_sample(base.dispersion, nominal, seed, index)
-    try:
-        return draws, validate_sample(apply_draws(data, draws)), ""
-    except ScenarioError as err:
-        return draws, None, str(err)
+    draws, scenarios, reasons = sample_scenarios(scenario, seed, [index])
+    return draws_of(scenario.dispersion, draws[0]), scenarios[0], reasons[0]
 
 
 @dataclass(frozen=True)
@@ -161,24 +171,18 @@ class ChunkTask:
 
 def run_chunk(task: ChunkTask, threads: int | None = 1) -> dict[str, np.ndarray]:
     """Samples ``start .. stop-1``: their draws and results as columns (index order)."""
-    base, data, nominal = _base(task.scenario_json)
-    keys = list(base.dispersion)
+    sampler = _sampler(task.scenario_json)
     indices = list(range(task.start, task.stop))
-    draws, scenarios, results = [], [], []
+    draws, scenarios, reasons = _chunk(sampler, task.seed, indices)
+    results: list[dict[str, Any] | None] = []
     run_idx, run_sc = [], []
-    for i, k in enumerate(indices):
-        d = draw_sample(base.dispersion, nominal, task.seed, k)
-        draws.append(d)
-        try:
-            sc = validate_sample(apply_draws(data, d))
-        except ScenarioError as err:
+    for i, (sc, reason) in enumerate(zip(scenarios, reasons, strict=True)):
+        if sc is None:
             res = empty_result()
-            fail(res, "invalid_draw", str(err))
+            fail(res, "invalid_draw", reason)
             results.append(res)
-            scenarios.append(None)
             continue
         results.append(None)
-        scenarios.append(sc)
         run_idx.append(i)
         run_sc.append(sc)
     for i, res in zip(
@@ -188,8 +192,8 @@ def run_chunk(task: ChunkTask, threads: int | None = 1) -> dict[str, np.ndarray]
     ):
         results[i] = res
     cols: dict[str, np.ndarray] = {"index": np.array(indices, dtype=np.int64)}
-    for key in keys:
-        cols[key] = np.array([d[key] for d in draws], dtype=float)
+    for j, key in enumerate(sampler.keys):
+        cols[key] = draws[:, j].copy()
     for key in RESULT_KEYS:
         values = [r[key] for r in results]
         if key in ("status", "failure"):
