@@ -43,11 +43,14 @@ Random draws (reproducible whatever the chunking, workers or scheduler)
     the entries changes the draws.
 
 Applying a draw
-    The drawn values are written into the nominal scenario's dict and the result is
-    validated like any scenario (no attribute paths are set on live objects): a value
-    that breaks a schema bound (a negative wind speed, a zero mass) makes that sample an
-    ``invalid draw`` with the schema's one-line message; the campaign records it and
-    goes on.
+    A sample is the nominal scenario with the drawn values written in, valid as any
+    scenario (no attribute paths are set on live objects): a value that breaks a schema
+    bound (a negative wind speed, a zero mass) or rule makes that sample an ``invalid
+    draw`` with the schema's one-line message; the campaign records it and goes on.
+    :func:`apply_draws` writes a draw into the scenario's dict for full validation; a
+    campaign draws and checks a chunk of samples at once
+    (:class:`airdropsim.scenario.sampling.ChunkSampler`), with the same draws, samples
+    and messages.
 
 The reference spec (:func:`reference_dispersion`; :data:`REFERENCE_DISPERSION` for the
 calm reference wind) is an assumption of this project (the paper gives no numbers for

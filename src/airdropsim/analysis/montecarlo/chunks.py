@@ -142,6 +142,7 @@ def sample_scenarios(
 
 
 def _chunk(sampler: ChunkSampler, seed: int, indices: Any):
+    """Draws, scenarios and reasons of samples ``indices`` (``ChunkSampler``)."""
     draws = sampler.draw(seed, indices)
     scenarios, reasons = sampler.scenarios(draws)
     return draws, scenarios, reasons
