@@ -88,7 +88,7 @@ def field_bounds(field: FieldInfo) -> list[tuple[str, Any, Any]] | None:
         found = [
             (words, holds, getattr(constraint, attr))
             for attr, words, holds in _BOUND_WORDS
-            if hasattr(constraint, attr)
+            if getattr(constraint, attr, None) is not None
         ]
         if not found:
             return None
