@@ -77,11 +77,11 @@ def main() -> None:
             continue
         within.append(abs(at.release_t - f.release_t) <= 0.3)
         covered.append(at.release_t_lo <= f.release_t <= at.release_t_hi)
-        inside.append(at.mahalanobis(f.end_x, f.end_z) <= 2.0)
+        inside.append(at.sigma_distance(f.end_x, f.end_z) <= 2.0)
         print(
             f"flight {k:3d}: release {f.release_t:6.2f} s, predicted {at.release_t:7.2f} "
             f"[{at.release_t_lo:.2f}, {at.release_t_hi:.2f}] s with {at.samples} samples; "
-            f"end point at {at.mahalanobis(f.end_x, f.end_z):.2f} sigma",
+            f"end point at {at.sigma_distance(f.end_x, f.end_z):.2f} sigma",
             flush=True,
         )
     wall = time.perf_counter() - start

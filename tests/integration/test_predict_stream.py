@@ -123,6 +123,33 @@ def test_replay_is_reproducible_from_the_seed_and_changes_with_it(logs, tmp_path
     assert predictions(a)[-1]["end_x"] != predictions(c)[-1]["end_x"]
 
 
+def test_samples_flown_in_batches_give_the_prediction_of_one_call(logs, tmp_path):
+    # the floor of 3 then batches of 1 under a deadline that never binds (1000 s) must
+    # fly the same 8 samples as one call of 8: a sample depends on (seed, u, k) only
+    s, frame, tlog, _ = logs
+    series = read_tlog(tlog, frame).select(np.arange(3))
+    one, _ = run_stream(Predictor(s, SETTINGS), series, tmp_path / "a.csv")
+    batched = PredictorSettings(**{**asdict(SETTINGS), "min_samples": 3, "batch": 1,
+                                   "deadline": 1000.0})  # fmt: skip
+    many, _ = run_stream(Predictor(s, batched), series, tmp_path / "b.csv")
+    assert [p.samples for p in many] == [8, 8, 8]
+    assert same(predictions(many), predictions(one))
+
+
+def test_a_deadline_that_cannot_be_met_flies_the_floor_and_flags_every_update(logs, tmp_path):
+    s, frame, tlog, _ = logs
+    series = read_tlog(tlog, frame).select(np.arange(4))
+    tight = PredictorSettings(**{**asdict(SETTINGS), "min_samples": 3, "max_samples": 64,
+                                 "deadline": 1e-6})  # fmt: skip
+    preds, _ = run_stream(Predictor(s, tight), series, tmp_path / "t.csv")
+    assert len(preds) == 4  # none dropped
+    assert all(p.samples == 3 and p.late and p.latency > p.deadline for p in preds)
+    rows = list(csv.DictReader((tmp_path / "t.csv").open()))
+    assert [r["late"] for r in rows] == ["1"] * 4 and rows[-1]["samples"] == "3"
+    k = int(rows[-1]["released"]) + int(rows[-1]["undecided"])  # the times ranked
+    assert float(rows[-1]["release_t_content"]) == pytest.approx((k - 1) / (k + 1))
+
+
 # ------------------------------------------------------------------------ the CLI
 def cli(*args, timeout=600):
     return subprocess.run(

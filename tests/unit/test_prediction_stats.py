@@ -1,7 +1,9 @@
 """The statistics of a prediction from sample rows, and the wind convention of the starts.
 
 Synthetic sample rows with known answers: order-statistic quantiles (undecided samples
-as +inf), the floor probability, the advice and the end-point ellipse.  The wind written
+as +inf), the floor probability, the advice and the end-point ellipse; the content of
+the release interval and of the predictive ellipse for few samples, checked by seeded
+simulation against what they claim.  The wind written
 into a sample's air is checked against the compiled wind evaluator itself, so a sign or
 heading error in ``predict/start.py`` cannot pass.
 """
@@ -15,7 +17,14 @@ import pytest
 
 from airdropsim.physics.environment import calm_environment, wind_velocity
 from airdropsim.physics.wind import pack_wind_params
-from airdropsim.predict.prediction import Prediction, ellipse_axes, summarise
+from airdropsim.predict.prediction import (
+    Prediction,
+    ellipse_axes,
+    interval_rank,
+    predictive_radius,
+    sigma_level,
+    summarise,
+)
 from airdropsim.predict.settings import PredictorSettings, PredictorSettingsError
 from airdropsim.predict.start import steady_wind, wind_speed_heading
 
@@ -33,10 +42,12 @@ def test_release_quantiles_are_order_statistics_with_undecided_as_infinite():
     t = [10.0 + 0.1 * k for k in range(16)] + [math.nan] * 4
     und = np.array([False] * 16 + [True] * 4)
     st = summarise(rows(t, [300.0] * 20), und, 9.0, 400.0, 20.0, PredictorSettings())
-    # inverted CDF: the q-quantile is the ceil(q n)-th smallest of 20 values
+    # inverted CDF: the median is the ceil(n / 2)-th smallest of 20 values
     assert st["release_t"] == pytest.approx(10.9)  # 10th of 20
-    assert st["release_t_lo"] == pytest.approx(10.0)  # 1st of 20 (q n = 1)
-    assert st["release_t_hi"] == math.inf  # 19th of 20 is undecided
+    # the interval of 20: r = floor(0.05 * 21) = 1, the 1st and the 20th
+    assert st["release_t_lo"] == pytest.approx(10.0)
+    assert st["release_t_hi"] == math.inf  # the 20th of 20 is undecided
+    assert st["release_t_content"] == pytest.approx(19 / 21)
     assert (st["released"], st["undecided"], st["failed"]) == (16, 4, 0)
     assert st["p_release_above_floor"] == pytest.approx(16 / 20)
     assert st["recommendation"] == "wait"
@@ -79,14 +90,49 @@ def test_end_point_ellipse_is_the_sample_covariance():
     got = np.array([[st["end_sxx"], st["end_sxz"]], [st["end_sxz"], st["end_szz"]]])
     np.testing.assert_allclose(got, cov, rtol=0.08)
     base = dict.fromkeys(Prediction.__dataclass_fields__, 0)
-    base.update({k: st[k] for k in ("end_x", "end_z", "end_sxx", "end_sxz", "end_szz")})
+    base.update({k: st[k] for k in ("end_x", "end_z", "end_sxx", "end_sxz", "end_szz", "end_n")})
     p = Prediction(**base)
     d = np.array([p.mahalanobis(x, z) for x, z in e])
     # a bivariate normal lies within Mahalanobis 2 with probability 1 - exp(-2) = 0.865
     assert np.mean(d <= 2.0) == pytest.approx(1 - math.exp(-2.0), abs=0.02)
+    assert st["end_n"] == 4000 and predictive_radius(2.0, 4000) == pytest.approx(2.0, rel=1e-3)
     a, b, ang = ellipse_axes(cov)
     assert a * b == pytest.approx(math.sqrt(np.linalg.det(cov)))
     assert a > b
+
+
+REPS = 40_000  # simulated repetitions: a frequency's standard error <= 0.0025
+
+
+@pytest.mark.parametrize("n", [3, 4, 8, 32])
+def test_two_sigma_ellipse_holds_a_new_end_point_with_its_normal_content_for_any_count(n):
+    rng = np.random.default_rng(n)
+    pts = rng.multivariate_normal([0.0, 0.0], [[4.0, 1.5], [1.5, 1.0]], size=(REPS, n + 1))
+    old, new = pts[:, :n], pts[:, n]
+    mean = old.mean(axis=1)
+    dev = old - mean[:, None, :]
+    cov = np.einsum("rni,rnj->rij", dev, dev) / (n - 1)
+    x = new - mean
+    d2 = np.einsum("ri,rij,rj->r", x, np.linalg.inv(cov), x)
+    k = np.array([sigma_level(math.sqrt(v), n) for v in d2])
+    # 4 standard errors of a frequency over REPS draws (0.0017 at 0.865): 0.007
+    assert np.mean(k <= 2.0) == pytest.approx(1 - math.exp(-2.0), abs=0.007)
+    assert np.mean(k <= 1.0) == pytest.approx(1 - math.exp(-0.5), abs=0.01)
+    if n <= 8:  # the plain sample ellipse under-covers: the reason for the widening
+        assert np.mean(d2 <= 4.0) < 1 - math.exp(-2.0) - 0.05
+    assert sigma_level(predictive_radius(2.0, n), n) == pytest.approx(2.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [4, 8, 19, 32, 256])
+def test_release_interval_holds_a_new_sample_with_its_stated_content(n):
+    rng = np.random.default_rng(100 + n)
+    draws = rng.gamma(2.0, 1.0, size=(REPS // 4, n + 1))  # skewed: the content is free of it
+    old = np.sort(draws[:, :n], axis=1)
+    r, content = interval_rank(n)
+    inside = (old[:, r - 1] <= draws[:, n]) & (draws[:, n] <= old[:, n - r])
+    # 10,000 repetitions: 4 standard errors at most 0.02
+    assert np.mean(inside) == pytest.approx(content, abs=0.02)
+    assert content >= 0.9 if n >= 19 else r == 1 and content == pytest.approx((n - 1) / (n + 1))
 
 
 @pytest.mark.parametrize("speed, heading", [(3.0, 0.0), (5.0, 90.0), (2.0, -135.0)])
@@ -103,7 +149,8 @@ def test_steady_wind_is_what_the_compiled_evaluator_blows(speed, heading):
     "kw, fragment",
     [({"deadline": 0.0}, "deadline"), ({"min_samples": 1}, "min_samples"),
      ({"max_samples": 4, "min_samples": 8}, "max_samples"), ({"horizon": math.nan}, "horizon"),
-     ({"abort_probability": 1.5}, "abort_probability")],
+     ({"abort_probability": 1.5}, "abort_probability"), ({"min_samples": 2}, "min_samples"),
+     ({"batch": 0}, "batch")],
 )  # fmt: skip
 def test_bad_settings_name_the_setting(kw, fragment):
     with pytest.raises(PredictorSettingsError, match=fragment):

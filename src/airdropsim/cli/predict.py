@@ -65,10 +65,10 @@ def predict(
         ),
     ] = None,
     min_samples: Annotated[
-        int, typer.Option("--min-samples", metavar="N", help="least adaptive sample count")
-    ] = 8,
+        int, typer.Option("--min-samples", metavar="N", help="floor of the sample count")
+    ] = 4,
     max_samples: Annotated[
-        int, typer.Option("--max-samples", metavar="N", help="most adaptive sample count")
+        int, typer.Option("--max-samples", metavar="N", help="most samples per update")
     ] = 256,
     floor: Annotated[
         float | None,

@@ -9,7 +9,8 @@ and scores the prediction there against the truth:
 
 * the median release time within ``tolerance`` (0.3 s) of the true one;
 * the 90 % interval containing it;
-* the true end point inside the 2-sigma ellipse (Mahalanobis distance <= 2).
+* the true end point inside the (predictive) 2-sigma ellipse (``Prediction.sigma_distance``
+  <= 2).
 """
 
 from __future__ import annotations
@@ -24,19 +25,25 @@ from airdropsim.integrate.engines import engine_for
 from airdropsim.integrate.plans import folded_fall_plan
 from airdropsim.integrate.runner import run_plan
 from airdropsim.models.columns import trajectory_columns
-from airdropsim.physics.environment import sample_environment
+from airdropsim.physics.environment import EnvironmentBatch, sample_environment
 from airdropsim.predict.prediction import Prediction
 from airdropsim.predict.predictor import Predictor
 from airdropsim.scenario.schema import Scenario
 from airdropsim.telemetry.estimate import EstimateSeries
-from airdropsim.telemetry.flight_log import REQUIRED_COLUMNS, simulated_telemetry
+from airdropsim.telemetry.flight_log import REQUIRED_COLUMNS, simulated_telemetry, truth_series
 
 __all__ = ["Check", "TruthFlight", "check_at", "truth_flight"]
 
 
 @dataclass(frozen=True)
 class TruthFlight:
-    """One truth flight: its scenario, true release and end, and its telemetry."""
+    """One truth flight: its scenario, true release and end, and its telemetry.
+
+    ``envs`` is its air (a batch of one: steady wind and turbulence table), ``states``
+    its descent rows ``(t, y)`` in the descent model's layout and ``exact`` its
+    telemetry without noise: what the error budget (``benchmarks/prediction_budget.py``)
+    hands the predictor in place of what it cannot know.
+    """
 
     index: int
     scenario: Scenario
@@ -45,6 +52,9 @@ class TruthFlight:
     end_x: float
     end_z: float
     telemetry: EstimateSeries
+    envs: EnvironmentBatch
+    states: tuple[np.ndarray, np.ndarray]
+    exact: EstimateSeries
 
 
 def truth_flight(
@@ -59,17 +69,20 @@ def truth_flight(
     if row["failure"]:
         return None
     env = sample_environment(run.envs, 0)
+    segs = [sg for sg in run.segments[0] if sg.phase in ("descent", "release")]
     parts = [
         trajectory_columns(sg.model, sg.t, sg.y, sg.p, env,
                            hanging_pitch=sample.release.hanging_pitch, loads=False)
-        for sg in run.segments[0]
-        if sg.phase in ("descent", "release")
+        for sg in segs
     ]  # fmt: skip
     cols = {c: np.concatenate([pt[c] for pt in parts]) for c in REQUIRED_COLUMNS}
     tel = simulated_telemetry(cols, rate, seed=seed + index).estimates
+    descent = [sg for sg in segs if sg.phase == "descent"]
+    states = (np.concatenate([sg.t for sg in descent]), np.concatenate([sg.y for sg in descent]))
     return TruthFlight(
-        index, sample, row["release_t"], row["release_y"], row["end_x"], row["end_z"], tel
-    )
+        index, sample, row["release_t"], row["release_y"], row["end_x"], row["end_z"], tel,
+        run.envs, states, truth_series(cols, rate),
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -81,7 +94,7 @@ class Check:
     prediction: Prediction
     release_error: float  # predicted median minus truth, s
     covered: bool  # the truth in the 90 % interval
-    end_distance: float  # Mahalanobis distance of the true end point
+    end_distance: float  # the predictive sigma level of the true end point
 
     @property
     def within(self) -> bool:
@@ -109,5 +122,5 @@ def check_at(predictor: Predictor, flight: TruthFlight, lead: float) -> Check | 
         pred,
         pred.release_t - flight.release_t,
         bool(pred.release_t_lo <= flight.release_t <= pred.release_t_hi),
-        pred.mahalanobis(flight.end_x, flight.end_z),
+        pred.sigma_distance(flight.end_x, flight.end_z),
     )

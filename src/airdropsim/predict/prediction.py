@@ -3,22 +3,42 @@
 From the rows of the samples flown from the current estimate (``samples.csv``'s columns,
 ``analysis.montecarlo.samples``):
 
-* the release time: median and the 5 %-95 % interval (order statistics, no
-  interpolation) of the samples' release times (the end of the verified dwell, as the
-  Monte Carlo's ``release_t``), an undecided sample (still watching at the horizon)
-  counting as +inf: a quantile that falls among them is +inf, "beyond the horizon";
+* the release time: median (order statistic, no interpolation) and a prediction
+  interval of the samples' release times (the end of the verified dwell, as the Monte
+  Carlo's ``release_t``), an undecided sample (still watching at the horizon) counting
+  as +inf: an order statistic that falls among them is +inf, "beyond the horizon".  The
+  interval is ``[X_(r), X_(n+1-r)]`` of the ``n`` sorted times: a new draw of the same
+  distribution lies inside with probability ``(n + 1 - 2 r) / (n + 1)`` whatever the
+  distribution (Wilks 1941), its *content*.  ``r`` is the largest rank with a content of
+  at least 90 %, ``r = floor(0.05 (n + 1))``; below 19 samples none reaches 90 % and the
+  interval is the samples' range (``r = 1``), with its lower content stated
+  (``release_t_content``: 60 % with 4 samples, 78 % with 8);
   the median release point of the samples that released;
 * the probability that the criteria hold above the floor height: the fraction of all
   samples (failures count against it) that released at or above it; the undecided ones
   are counted apart;
-* the end point (impact or level flight): the samples' mean and covariance, whose
-  Mahalanobis contours 1 and 2 are the 1-sigma and 2-sigma ellipses (a normal end point
-  lies inside them with probability 1 - exp(-d^2 / 2): 39.3 % and 86.5 %);
+* the end point (impact or level flight): the mean and covariance ``S`` of the ``m``
+  samples' end points.  The k-sigma ellipse is the *prediction* region of a new end
+  point with the content of a normal's k-sigma ellipse, ``P = 1 - exp(-k^2 / 2)``
+  (39.3 % and 86.5 % for k = 1, 2).  A covariance of ``m`` points under-covers: a new
+  point's Mahalanobis distance ``d`` in ``S`` has ``d^2 ~ p (m+1)(m-1) / (m (m-p))
+  F_{p,m-p}`` (Hotelling's T^2; Chew 1966), so the k-sigma ellipse is ``d <= c_m(k)``
+  with, for p = 2 (where F_{2,v} and chi^2_2 have closed forms),
+  ``c_m(k)^2 = (m^2 - 1) / m * (exp(k^2 / (m - 2)) - 1)``, which tends to ``k^2`` as
+  ``m`` grows (4 points: 2.45 k at k = 2; 32 points: 1.07 k).  :func:`sigma_level` is
+  the inverse: the ``k`` of the ellipse through a point;
 * the advice: ``abort`` when the release above the floor is less likely than
   ``abort_probability`` even if every undecided sample released above it (or the UAV
   is below the floor already), ``cut`` when at least
   half of the samples release within ``cut_lead`` of now, else ``wait``, each with its
   reason.
+
+References
+----------
+Chew, V., "Confidence, prediction, and tolerance regions for the multivariate normal
+distribution", *J. Amer. Statist. Assoc.* 61, 605-617, 1966 (the prediction region).
+Wilks, S. S., "Determination of sample sizes for setting tolerance limits", *Ann.
+Math. Statist.* 12, 91-96, 1941 (the content of an interval between order statistics).
 """
 
 from __future__ import annotations
@@ -28,10 +48,43 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["CSV_COLUMNS", "Prediction", "ellipse_axes", "summarise"]
+__all__ = [
+    "CSV_COLUMNS",
+    "Prediction",
+    "ellipse_axes",
+    "interval_rank",
+    "predictive_radius",
+    "sigma_level",
+    "summarise",
+]
 
-#: Two-sided interval of the release time.
-INTERVAL = (5.0, 95.0)
+#: Content aimed at by the release-time interval: 90 %, 5 % in each tail.
+TAIL = 0.05
+
+
+def interval_rank(n: int) -> tuple[int, float]:
+    """Rank ``r`` (1-based) of the interval ``[X_(r), X_(n+1-r)]`` of ``n`` samples and
+    its content ``(n + 1 - 2 r) / (n + 1)`` (module docstring)."""
+    r = max(1, math.floor(TAIL * (n + 1) + 1e-9))
+    return r, (n + 1 - 2 * r) / (n + 1)
+
+
+def predictive_radius(k: float, m: int) -> float:
+    """Mahalanobis radius, in the covariance of ``m`` two-dimensional points, of the
+    prediction region of a new point with the content of the normal's k-sigma ellipse
+    (module docstring); +inf for ``m <= 2``."""
+    if m <= 2:
+        return math.inf
+    return math.sqrt((m * m - 1) / m * math.expm1(k * k / (m - 2)))
+
+
+def sigma_level(d: float, m: int) -> float:
+    """The ``k`` of the predictive k-sigma ellipse (:func:`predictive_radius`) through a
+    point at Mahalanobis distance ``d`` in the covariance of ``m`` points; NaN for
+    ``m <= 2``."""
+    if m <= 2 or not math.isfinite(d):
+        return math.nan
+    return math.sqrt((m - 2) * math.log1p(d * d * m / (m * m - 1)))
 
 
 @dataclass(frozen=True)
@@ -50,7 +103,10 @@ class Prediction:
         Samples flown; those whose criteria held; those still watching at the horizon;
         those that failed otherwise.
     release_t, release_t_lo, release_t_hi : float
-        Median release time and its 90 % interval (+inf: beyond the horizon).
+        Median release time and its prediction interval (+inf: beyond the horizon).
+    release_t_content : float
+        The interval's content: the probability that a new sample lies inside (0.9 or
+        more from 19 samples on; the samples' range below, ``(n - 1) / (n + 1)``).
     horizon : float
         The time the release watch ended at the latest (estimate time + horizon).
     release_x, release_y, release_z : float
@@ -60,7 +116,9 @@ class Prediction:
     end_x, end_z : float
         Mean end point (impact or level flight).
     end_sxx, end_sxz, end_szz : float
-        Its covariance, m^2.
+        Its sample covariance, m^2.
+    end_n : int
+        The end points it is made of (the ellipses widen for few, module docstring).
     wind_x, wind_z : float
         Mean wind the samples flew in, m/s; ``wind_source`` ``"estimate"`` (the settled
         history) or ``"prior"`` (the scenario's wind and dispersion).
@@ -80,6 +138,7 @@ class Prediction:
     release_t: float
     release_t_lo: float
     release_t_hi: float
+    release_t_content: float
     horizon: float
     release_x: float
     release_y: float
@@ -91,6 +150,7 @@ class Prediction:
     end_sxx: float
     end_sxz: float
     end_szz: float
+    end_n: int
     wind_x: float
     wind_z: float
     wind_source: str
@@ -105,13 +165,19 @@ class Prediction:
         return np.array([[self.end_sxx, self.end_sxz], [self.end_sxz, self.end_szz]])
 
     def mahalanobis(self, x: float, z: float) -> float:
-        """Mahalanobis distance of the ground point ``(x, z)`` from the end point (the
-        ``k``-sigma ellipse is distance ``k``); NaN without a covariance."""
+        """Mahalanobis distance of the ground point ``(x, z)`` from the end point in the
+        sample covariance; NaN without one (:meth:`sigma_distance` is the ellipse's
+        level)."""
         d = np.array([x - self.end_x, z - self.end_z])
         try:
             return float(math.sqrt(d @ np.linalg.solve(self.end_covariance, d)))
         except (np.linalg.LinAlgError, ValueError):
             return math.nan
+
+    def sigma_distance(self, x: float, z: float) -> float:
+        """The ``k`` of the predictive k-sigma ellipse through the ground point ``(x, z)``
+        (inside the 2-sigma ellipse: ``<= 2``); NaN without a covariance."""
+        return sigma_level(self.mahalanobis(x, z), self.end_n)
 
     def row(self) -> dict:
         """The ``predictions.csv`` row."""
@@ -158,10 +224,10 @@ def summarise(
     undecided = np.asarray(undecided, dtype=bool) & ~released
     failed = sum(1 for r, u in zip(rows, undecided, strict=True) if r["failure"] and not u)
     rt = col["release_t"][released]
-    lo, mid, hi = _quantiles(
-        np.concatenate([rt, np.full(int(undecided.sum()), math.inf)]),
-        (INTERVAL[0] / 100, 0.5, INTERVAL[1] / 100),
-    )
+    times = np.sort(np.concatenate([rt, np.full(int(undecided.sum()), math.inf)]))
+    (mid,) = _quantiles(times, (0.5,))
+    r, content = interval_rank(times.size)
+    lo, hi = (times[r - 1], times[-r]) if times.size else (math.nan, math.nan)
     above = released & (col["release_y"] >= floor)
     p_floor = float(above.sum()) / n if n else 0.0
     p_best = float(above.sum() + undecided.sum()) / n if n else 0.0
@@ -196,7 +262,8 @@ def summarise(
         rec, why = (
             "wait",
             (
-                f"release in {mid - est_t:.2f} s (90 %: {lo - est_t:.2f} .. {hi - est_t:.2f} s); "
+                f"release in {mid - est_t:.2f} s ({content:.0%}: {lo - est_t:.2f} .. "
+                f"{hi - est_t:.2f} s); "
                 f"P(release above {floor:g} m) = {p_floor:.2f}"
                 + (f" ({int(undecided.sum())} undecided)" if undecided.any() else "")
             ),
@@ -209,6 +276,7 @@ def summarise(
         "release_t": float(mid),
         "release_t_lo": float(lo),
         "release_t_hi": float(hi),
+        "release_t_content": float(content) if times.size else math.nan,
         "horizon": float(est_t + settings.horizon),
         "release_x": _median(col["release_x"][released]),
         "release_y": _median(col["release_y"][released]),
@@ -220,6 +288,7 @@ def summarise(
         "end_sxx": float(cov[0, 0]),
         "end_sxz": float(cov[0, 1]),
         "end_szz": float(cov[1, 1]),
+        "end_n": int(e.shape[0]),
         "recommendation": rec,
         "reason": why,
     }

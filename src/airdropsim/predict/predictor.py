@@ -32,10 +32,10 @@ already partly held before it is not credited (the reference scenario's dwell is
 
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
+import numba
 import numpy as np
 
 from airdropsim.analysis.montecarlo.samples import END_POINTS, plan_for, sample_rows
@@ -45,20 +45,21 @@ from airdropsim.integrate.runner import run_plan
 from airdropsim.models.air import turbulence_settings
 from airdropsim.models.registry import MODELS, get_model
 from airdropsim.physics.wind import W_FROM_HEADING, W_SPEED
+from airdropsim.predict.gust import gust_model
 from airdropsim.predict.pool import draw_pool
 from airdropsim.predict.prediction import Prediction, summarise
 from airdropsim.predict.settings import PredictorSettings, PredictorSettingsError
-from airdropsim.predict.start import N_NORMALS, draw_starts, steady_wind
+from airdropsim.predict.start import N_NORMALS, SampleStarts, draw_starts, steady_wind
 from airdropsim.scenario.schema import Scenario
 from airdropsim.telemetry.estimate import Estimate, TelemetryError
 from airdropsim.telemetry.wind_estimate import estimate_wind
 
 __all__ = ["Predictor"]
 
-#: Share of the deadline the sample count aims at (the rest: drawing and summarising).
-DEADLINE_SHARE = 0.8
-#: Weight of the newest update in the per-sample wall time.
-COST_WEIGHT = 0.5
+#: The time kept for summarising the samples: this many times the last summary's wall time.
+RESERVE_FACTOR = 2.0
+#: The reserve before any summary was timed, s.
+FIRST_RESERVE = 0.01
 
 
 class Predictor:
@@ -111,11 +112,13 @@ class Predictor:
         self.prior_wind_cov = np.cov(prior.T) if self.pool.size > 2 else np.zeros((2, 2))
         dryden = turbulence_settings(scenario)
         self.gust_sigma = float(max(dryden.get("sigma_u", 0.0), dryden.get("sigma_v", 0.0)))
+        self.gusts = gust_model(self.pool.scenarios) if st.condition_gusts else None
         self._t: list[float] = []
         self._v: list[np.ndarray] = []
         self.updates = 0
-        self._cost: float | None = None
-        self.next_samples = st.min_samples
+        #: samples per batch after the floor: one per engine thread unless set
+        self.batch = st.batch or (numba.get_num_threads() if st.threads is None else st.threads)
+        self._reserve = FIRST_RESERVE
 
     # ------------------------------------------------------------------ the wind
     def wind(self) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -158,18 +161,55 @@ class Predictor:
         """
         start = time.perf_counter()
         self.observe(est)
+        st = self.settings
         u = self.updates
         self.updates += 1
-        n = self.next_samples
-        rng = np.random.default_rng([self.settings.seed, u])
-        order = rng.permutation(self.pool.size)[:n]
-        normals = rng.standard_normal((self.pool.size, N_NORMALS))[:n]
-        wind_mean, wind_cov = self.wind()
-        params = self.pool.params[order]
-        starts = draw_starts(
-            est, self.spec, params, self.pool.envs.take(order), normals, self.settings,
-            wind_mean, wind_cov, self.prior_wind_cov, self.gust_sigma,
-        )  # fmt: skip
+        rng = np.random.default_rng([st.seed, u])
+        order = rng.permutation(self.pool.size)
+        normals = rng.standard_normal((self.pool.size, N_NORMALS))
+        wind = self.wind()
+        flown: list[_Flown] = []
+        n, floor_wall, worst = 0, 0.0, 0.0
+        while n < st.max_samples:
+            # the floor is one call; then batches of one sample per thread while the
+            # next batch, costed as the slowest batch of this update so far (before the
+            # first, as the floor's call), fits in what is left of the deadline
+            m = st.min_samples if n == 0 else min(self.batch, st.max_samples - n)
+            cost = worst or floor_wall
+            if n and time.perf_counter() - start + cost + self._reserve > st.deadline:
+                break
+            t0 = time.perf_counter()
+            flown.append(self._fly(est, order[n : n + m], normals[n : n + m], wind))
+            wall = time.perf_counter() - t0
+            if n:
+                worst = max(worst, wall)
+            else:
+                floor_wall = wall
+            n += m
+        t_sum = time.perf_counter()
+        rows = [r for f in flown for r in f.rows]
+        censored = np.concatenate([f.censored for f in flown])
+        stats = summarise(rows, censored, est.t, float(est.position[1]), self.floor, st)
+        mean_wind = np.concatenate([f.wind for f in flown]).mean(axis=0)
+        latency = time.perf_counter() - start
+        self._reserve = RESERVE_FACTOR * (latency - (t_sum - start))
+        return Prediction(
+            update=u,
+            t=est.t,
+            height=float(est.position[1]),
+            wind_x=float(mean_wind[0]),
+            wind_z=float(mean_wind[2]),
+            wind_source="prior" if wind[0] is None else "estimate",
+            latency=latency,
+            deadline=st.deadline,
+            late=latency > st.deadline,
+            **stats,
+        )
+
+    def _fly(self, est: Estimate, members: np.ndarray, normals: np.ndarray, wind) -> _Flown:
+        """Fly the pool ``members`` from ``est`` with their ``normals`` (one engine run)."""
+        params = self.pool.params[members]
+        starts = self.starts(est, members, normals, wind)
 
         def start_here(run) -> None:
             run.switch(self.spec)
@@ -181,39 +221,33 @@ class Predictor:
 
         horizon = est.t + self.settings.horizon
         plan = replace(self._plan, start=start_here, phases=_watch_until(self._plan, horizon))
-        scenarios = [self.pool.scenarios[k] for k in order]
+        scenarios = [self.pool.scenarios[k] for k in members]
         with np.errstate(all="ignore"):
             run = run_plan(plan, scenarios, self.spec.name, self._engine, envs=starts.envs)
-        rows = sample_rows(run, self.settings.end_point)
         censored = np.array(
             [run.category[j] == "no_release" and "ground_impact" not in run.events[j]
              for j in range(run.n)]
         )  # fmt: skip
-        stats = summarise(rows, censored, est.t, float(est.position[1]), self.floor, self.settings)
-        latency = time.perf_counter() - start
-        self._adapt(latency, n)
-        wind = starts.wind.mean(axis=0)
-        return Prediction(
-            update=u,
-            t=est.t,
-            height=float(est.position[1]),
-            wind_x=float(wind[0]),
-            wind_z=float(wind[2]),
-            wind_source="prior" if wind_mean is None else "estimate",
-            latency=latency,
-            deadline=self.settings.deadline,
-            late=latency > self.settings.deadline,
-            **stats,
-        )
+        return _Flown(sample_rows(run, self.settings.end_point), censored, starts.wind)
 
-    def _adapt(self, latency: float, n: int) -> None:
-        st = self.settings
-        cost = latency / n
-        self._cost = cost if self._cost is None else (
-            COST_WEIGHT * cost + (1.0 - COST_WEIGHT) * self._cost
+    def starts(self, est: Estimate, members: np.ndarray, normals: np.ndarray, wind) -> SampleStarts:
+        """The start of the pool ``members`` from ``est`` (``predict/start.py``); ``wind``
+        is :meth:`wind`'s answer.  A subclass may replace it (the error budget of
+        ``benchmarks/prediction_budget.py`` starts some samples from the truth)."""
+        return draw_starts(
+            est, self.spec, self.pool.params[members], self.pool.envs.take(members), normals,
+            self.settings, wind[0], wind[1], self.prior_wind_cov, self.gust_sigma,
+            None if self.gusts is None else self.gusts.take(members),
         )  # fmt: skip
-        want = math.floor(DEADLINE_SHARE * st.deadline / self._cost)
-        self.next_samples = int(min(max(want, st.min_samples), st.max_samples))
+
+
+@dataclass(frozen=True)
+class _Flown:
+    """The sample rows of one engine run, which were undecided, and their steady winds."""
+
+    rows: list[dict]
+    censored: np.ndarray
+    wind: np.ndarray
 
 
 def _watch_until(plan, horizon: float) -> tuple:

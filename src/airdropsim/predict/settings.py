@@ -7,7 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PredictorSettings", "PredictorSettingsError"]
+__all__ = ["MIN_SAMPLES", "PredictorSettings", "PredictorSettingsError"]
+
+#: The least floor of the sample count: an end-point covariance of two dimensions needs
+#: more than two points for its predictive ellipse (``predict/prediction.py``).
+MIN_SAMPLES = 3
 
 
 class PredictorSettingsError(ValueError):
@@ -29,7 +33,12 @@ class PredictorSettings:
     deadline : float
         Wall time an update may take, s (default 0.2).
     min_samples, max_samples : int
-        Range of the adaptive sample count; equal values fix it (reproducible counts).
+        Range of the sample count: the floor ``min_samples`` is always flown (in one
+        engine call), then batches of ``batch`` samples while the next fits the
+        deadline, up to ``max_samples``; equal values fix the count (reproducible on
+        any machine).
+    batch : int or None
+        Samples per batch after the floor (None: one per engine thread).
     floor_height : float or None
         Height above ground the release must come above, m (None: the scenario's
         ``flight.pullup.min_height``).
@@ -47,6 +56,9 @@ class PredictorSettings:
         Allowance for the air-relative velocity's direction when the canopy's direction
         is estimated from the airflow, m/s: the gust and the swing, which the wind
         estimate does not resolve (``telemetry.canopy_estimate``).
+    condition_gusts : bool
+        With a settled wind estimate, condition each sample's gust of now on it (the
+        gust persists: ``predict/gust.py``); False: each sample keeps its own draw.
     horizon : float
         The release watch ends this long after the estimate at the latest, s (a later
         release is reported as beyond the horizon).
@@ -62,13 +74,15 @@ class PredictorSettings:
     model: str = "multibody"
     end_point: str = "folded_fall"
     deadline: float = 0.2
-    min_samples: int = 8
+    min_samples: int = 4
     max_samples: int = 256
+    batch: int | None = None
     floor_height: float | None = None
     abort_probability: float = 0.5
     cut_lead: float = 0.1
     wind_window: float = 5.0
     horizon: float = 10.0
+    condition_gusts: bool = True
     settled_drift: float = 1.0
     air_sigma: float = 1.0
     position_sigma: tuple[float, float, float] = (2.1, 3.5, 2.1)
@@ -89,11 +103,13 @@ class PredictorSettings:
             raise bad("seed", "must be a non-negative integer", self.seed)
         if not (math.isfinite(self.deadline) and self.deadline > 0):
             raise bad("deadline", "must be a positive number of seconds", self.deadline)
-        if self.min_samples < 2:
-            raise bad("min_samples", "must be at least 2", self.min_samples)
+        if self.min_samples < MIN_SAMPLES:
+            raise bad("min_samples", f"must be at least {MIN_SAMPLES}", self.min_samples)
         if self.max_samples < self.min_samples:
             raise bad("max_samples", f"must be at least min_samples = {self.min_samples}",
                       self.max_samples)  # fmt: skip
+        if self.batch is not None and (not isinstance(self.batch, int) or self.batch < 1):
+            raise bad("batch", "must be a positive integer", self.batch)
         if self.floor_height is not None and not math.isfinite(self.floor_height):
             raise bad("floor_height", "must be a finite height in m", self.floor_height)
         if not 0.0 <= self.abort_probability <= 1.0:

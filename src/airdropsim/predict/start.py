@@ -10,7 +10,8 @@ measurement whose error adds the turbulence's gust variance, which a window mean
 not resolve (an ensemble Kalman update, Evensen 1994): in calm air the estimate rules,
 in turbulence the prior keeps most of its weight.  The updated wind is constant with
 height; the sample's own turbulence adds to it.  While the history is not settled the
-sample keeps its prior wind.  The canopy is taut along the riser
+sample keeps its prior wind; with it, each sample's gust of now is conditioned on it too
+(``predict/gust.py``: the gust persists for tens of seconds).  The canopy is taut along the riser
 (``telemetry.canopy_estimate``) with its direction dispersed in a cone of the estimated
 1-sigma angle, and swings with the UAV as one pendulum (the chute's angular velocity the
 UAV's); the swivel starts at rest, the canopy modes at their static equilibrium
@@ -37,11 +38,12 @@ from airdropsim.models.registry import ModelSpec
 from airdropsim.models.uav_state import UavState
 from airdropsim.physics.environment import EnvironmentBatch, sample_environment
 from airdropsim.physics.wind import SHEAR_NONE, W_FROM_HEADING, W_SHEAR_MODEL, W_SPEED
+from airdropsim.predict.gust import GustModel, condition_gusts
 from airdropsim.telemetry.canopy_estimate import canopy_along_riser
 from airdropsim.telemetry.estimate import Estimate
 
 #: Number of standard normal draws per sample (:func:`draw_starts`).
-N_NORMALS = 16
+N_NORMALS = 18
 
 __all__ = ["N_NORMALS", "SampleStarts", "draw_starts", "steady_wind", "wind_speed_heading"]
 
@@ -115,6 +117,7 @@ def draw_starts(
     wind_cov: np.ndarray | None,
     prior_cov: np.ndarray | None = None,
     gust_sigma: float = 0.0,
+    gusts: GustModel | None = None,
 ) -> SampleStarts:
     """The descent states and air of the samples (module docstring).
 
@@ -128,9 +131,9 @@ def draw_starts(
         The samples' packed parameters.
     envs : EnvironmentBatch
         The samples' air (a copy is returned with the wind written in).
-    normals : ndarray (n, 16)
+    normals : ndarray (n, 18)
         Standard normal draws of each sample (columns: position 0-2, velocity 3-5,
-        attitude 6-8, rates 9-11, canopy cone 12-13, wind 14-15).
+        attitude 6-8, rates 9-11, canopy cone 12-13, wind 14-15, gust 16-17).
     settings : PredictorSettings
         The default sigmas.
     wind_mean, wind_cov : ndarray (3,), (2, 2) or None
@@ -140,6 +143,9 @@ def draw_starts(
     gust_sigma : float
         1-sigma of the turbulence's horizontal gust (Dryden), m/s: what a window mean
         of the ground velocity does not resolve.
+    gusts : GustModel or None
+        The samples' Dryden constants: with a settled wind estimate each sample's gust
+        is conditioned on it (``predict/gust.py``); None: the samples keep their own.
     """
     n = params.shape[0]
     pos = est.position + normals[:, 0:3] * _sigma(est.position_sigma, settings.position_sigma)
@@ -153,13 +159,17 @@ def draw_starts(
         wh = _wind_update(prior[:, [0, 2]], prior_cov, wind_mean[[0, 2]], wind_cov,
                           gust_sigma, normals[:, 14:16])  # fmt: skip
         wind = np.column_stack([wh[:, 0], np.zeros(n), wh[:, 1]])
+        air = wind
+        if gusts is not None:  # before the prior wind is overwritten: the tables' u axes
+            air = condition_gusts(envs, gusts, est.t, wind_mean[[0, 2]], wind_cov,
+                                  settings.wind_window, wind, normals[:, 16:18])  # fmt: skip
         speed, heading = wind_speed_heading(wind)
         envs.wind[:, W_SPEED] = speed
         envs.wind[:, W_FROM_HEADING] = heading
         envs.wind[:, W_SHEAR_MODEL] = SHEAR_NONE
         envs.profile_levels[:] = 0.0  # a constant wind replaces a profile
     else:
-        wind = prior
+        wind = air = prior
     xyzw = Rotation.from_matrix(dcm).as_quat()  # as models.uav_state.dcm_to_quat, batched
     quats = np.column_stack([xyzw[:, 3], xyzw[:, :3]])
     quats = np.where(quats[:, :1] < 0.0, -quats, quats)
@@ -168,12 +178,12 @@ def draw_starts(
     )
     if wind_cov is not None:
         v_sigma = float(np.hypot(v_sigma, np.sqrt(np.max(np.diag(wind_cov)))))
-    else:
-        v_sigma = float(np.hypot(v_sigma, np.max(np.std(wind, axis=0))))
+    elif prior_cov is not None:  # the prior winds' spread over the pool, not this batch's
+        v_sigma = float(np.hypot(v_sigma, np.sqrt(np.max(np.diag(prior_cov)))))
     a_sigma = float(np.max(_sigma(est.attitude_sigma, settings.attitude_sigma)[[0, 2]]))
     # the direction only: ``from_uav`` puts the canopy at the model's own riser length
     canopy = canopy_along_riser(
-        pos, vel, quats, rates, wind, 1.0, attitude_sigma=a_sigma, velocity_sigma=v_sigma
+        pos, vel, quats, rates, air, 1.0, attitude_sigma=a_sigma, velocity_sigma=v_sigma
     )
     axis = -_cone(canopy.direction, canopy.angle_sigma, normals[:, 12:14])
     y = np.empty((n, spec.state_size))

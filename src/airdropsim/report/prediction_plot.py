@@ -5,8 +5,9 @@ when it is open beyond it) against the time of the estimate it was made from, wi
 line "release now", the late updates and the floor probability on a second axis.
 Right: the ground track of the estimates (x along the track, z to the
 right) and the predicted end points, with the last prediction's 1-sigma and 2-sigma
-ellipses.  Reads :class:`~airdropsim.predict.prediction.Prediction` s and estimate
-positions only; recomputes nothing.
+ellipses (its prediction regions, widened for few samples: ``predict/prediction.py``).
+Reads :class:`~airdropsim.predict.prediction.Prediction` s and estimate positions only;
+recomputes nothing.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse
 
-from airdropsim.predict.prediction import Prediction, ellipse_axes
+from airdropsim.predict.prediction import Prediction, ellipse_axes, predictive_radius
 
 __all__ = ["plot_predictions"]
 
@@ -72,8 +73,11 @@ def plot_predictions(
     if last is not None:
         a, b, ang = ellipse_axes(last.end_covariance)
         for k, style in ((1, "-"), (2, "--")):
+            c = predictive_radius(k, last.end_n)  # the prediction region of k sigma
+            if not math.isfinite(c):
+                continue
             ax_g.add_patch(
-                Ellipse((last.end_x, last.end_z), 2 * k * a, 2 * k * b, angle=math.degrees(ang),
+                Ellipse((last.end_x, last.end_z), 2 * c * a, 2 * c * b, angle=math.degrees(ang),
                         fill=False, ls=style, color="tab:red", label=f"{k}-sigma (last update)")
             )  # fmt: skip
         ax_g.plot(last.end_x, last.end_z, "+", color="tab:red", ms=10)

@@ -1,0 +1,137 @@
+"""Error budget of the release-time prediction one second ahead: which unknown dominates.
+
+Truth flights as in ``benchmarks/prediction.py`` (``predict/calibration.py``), but of
+campaign seed ``--truth-seed`` (default 2000), so that no choice made from this budget
+is scored on the flights of seed 1000 that the benchmark and the acceptance test score.
+At one second before each true release a predictor (32 samples fixed, seed 7) predicts
+from the history; each *variant* hands it the truth in place of some of what it cannot
+know:
+
+* ``noise``: the telemetry without noise, and the predictor's sigmas zero (the canopy
+  is still estimated from the UAV's attitude and the airflow);
+* ``state``: every sample starts from the flight's own full state at the estimate (the
+  UAV and the canopy, the swivel, the canopy's modes);
+* ``params``: every sample has the flight's own parameters (its drawn scenario);
+* ``air``: every sample flies the flight's own air (steady wind and turbulence table)
+  and keeps it (no wind update from the history).
+
+The first row is the predictor without the gust conditioning (``predict/gust.py``),
+every other row has it (the default).
+
+Prints, for each variant, the median absolute error of the median release time, the
+fraction of flights within 0.3 s, the fraction whose interval contains the truth, and
+the median interval width.  With everything known the samples are copies of the truth
+flight, so that row checks the harness (errors ~0).
+
+    python benchmarks/prediction_budget.py [--flights 16] [--truth-seed 2000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from airdropsim.models.params import pack_params
+from airdropsim.predict import Predictor, PredictorSettings
+from airdropsim.predict.calibration import check_at, truth_flight
+from airdropsim.predict.gust import gust_model
+from airdropsim.predict.pool import SamplePool
+from airdropsim.predict.start import SampleStarts
+from airdropsim.scenario.load import reference_scenario
+
+VARIANTS = (
+    ("unconditioned gusts",),
+    (),
+    ("noise",),
+    ("state",),
+    ("params",),
+    ("air",),
+    ("params", "air"),
+    ("state", "params"),
+    ("state", "air"),
+    ("state", "params", "air"),
+)
+
+
+class KnowingPredictor(Predictor):
+    """A predictor told the truth flight's ``known`` parts (module docstring)."""
+
+    def __init__(self, scenario, settings, flight, known) -> None:
+        super().__init__(scenario, settings)
+        self.flight, self.known = flight, known
+        n = self.pool.size
+        if "params" in known:
+            s = flight.scenario
+            p = np.repeat(pack_params(s)[None, :], n, axis=0)
+            self.pool = SamplePool([s] * n, p, self.pool.envs, self.pool.indices)
+            self.gusts = gust_model(self.pool.scenarios) if self.gusts is not None else None
+        if "air" in known:
+            self.pool = replace(self.pool, envs=flight.envs.take(np.zeros(n, dtype=int)))
+        self.state_dt = 0.0
+
+    def wind(self):
+        return (None, None) if "air" in self.known else super().wind()
+
+    def starts(self, est, members, normals, wind) -> SampleStarts:
+        s = super().starts(est, members, normals, wind)
+        if "state" not in self.known:
+            return s
+        t, y = self.flight.states
+        j = int(np.argmin(np.abs(t - est.t)))
+        self.state_dt = max(self.state_dt, abs(float(t[j]) - est.t))
+        return SampleStarts(np.repeat(y[j][None, :], len(members), axis=0), s.envs, s.wind)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--flights", type=int, default=16)
+    ap.add_argument("--truth-seed", type=int, default=2000)
+    ap.add_argument("--samples", type=int, default=32)
+    ap.add_argument("--lead", type=float, default=1.0)
+    args = ap.parse_args()
+    base = reference_scenario(["wind.turbulence=moderate"])
+    fixed = {"seed": 7, "min_samples": args.samples, "max_samples": args.samples}
+    exact = {k: (0.0, 0.0, 0.0) for k in
+             ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma")}  # fmt: skip
+    load0, cpu0, wall0 = os.getloadavg()[0], time.process_time(), time.perf_counter()
+    flights = [f for k in range(args.flights) if (f := truth_flight(base, args.truth_seed, k))]
+    results = {v: [] for v in VARIANTS}
+    worst_dt = 0.0
+    for f in flights:
+        for v in VARIANTS:
+            noisefree = "noise" in v
+            settings = PredictorSettings(
+                **fixed, **(exact if noisefree else {}),
+                condition_gusts="unconditioned gusts" not in v,
+            )  # fmt: skip
+            pred = KnowingPredictor(base, settings, f, v)
+            c = check_at(pred, replace(f, telemetry=f.exact) if noisefree else f, args.lead)
+            if c is None:
+                continue
+            worst_dt = max(worst_dt, pred.state_dt)
+            p = c.prediction
+            results[v].append((c.release_error, c.covered, p.release_t_hi - p.release_t_lo))
+    n = len(results[()])
+    print(f"{len(flights)} truth flights of seed {args.truth_seed}, {n} scored at "
+          f"{args.lead:g} s before the release, {args.samples} samples")  # fmt: skip
+    print(f"(truth state taken from the row nearest the estimate: at most {worst_dt:.3f} s off)")
+    print(f"{'known':22s} {'median |err| s':>14s} {'within 0.3 s':>13s} {'covered':>8s} "
+          f"{'width s':>8s}")  # fmt: skip
+    for v, res in results.items():
+        err = np.abs([r[0] for r in res])
+        width = np.array([r[2] for r in res])
+        print(f"{'+'.join(v) or 'nothing (baseline)':22s} {np.median(err):14.2f} "
+              f"{np.mean(err <= 0.3):12.0%} {np.mean([r[1] for r in res]):8.0%} "
+              f"{np.median(width):8.2f}")  # fmt: skip
+    print(
+        f"load average before {load0:.2f}, after {os.getloadavg()[0]:.2f}; "
+        f"{time.process_time() - cpu0:.0f} s CPU, {time.perf_counter() - wall0:.0f} s wall"
+    )
+
+
+if __name__ == "__main__":
+    main()
