@@ -16,7 +16,7 @@ never release are skipped and counted.  Prints
 * at the update one second before each true release: the fraction of flights whose
   median predicted release time is within 0.3 s of the truth, the fraction whose 90 %
   interval contains it, and the fraction whose true end point (impact) lies inside
-  the 2-sigma ellipse.
+  the (predictive) 2-sigma ellipse.
 
     python benchmarks/prediction.py [--flights 50] [--deadline-ms 200] [--lead 1.0]
                                     [--predict-from 3.0]
@@ -48,9 +48,9 @@ def main() -> None:
     base = reference_scenario(["wind.turbulence=moderate"])
     settings = PredictorSettings(seed=1, model=args.model, deadline=args.deadline_ms / 1000)
     latency, samples, late = [], [], []
-    within, covered, inside, skipped = [], [], [], 0
+    within, covered, inside, content, skipped = [], [], [], [], 0
     load0 = os.getloadavg()
-    start = time.perf_counter()
+    start, cpu0 = time.perf_counter(), time.process_time()
     for k in range(args.flights):
         f = truth_flight(base, TRUTH_SEED, k, args.model)
         if f is None:
@@ -77,6 +77,7 @@ def main() -> None:
             continue
         within.append(abs(at.release_t - f.release_t) <= 0.3)
         covered.append(at.release_t_lo <= f.release_t <= at.release_t_hi)
+        content.append(at.release_t_content)
         inside.append(at.sigma_distance(f.end_x, f.end_z) <= 2.0)
         print(
             f"flight {k:3d}: release {f.release_t:6.2f} s, predicted {at.release_t:7.2f} "
@@ -84,18 +85,22 @@ def main() -> None:
             f"end point at {at.sigma_distance(f.end_x, f.end_z):.2f} sigma",
             flush=True,
         )
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu0
     lat = np.array(latency) * 1000
     n = len(within)
-    print(f"\n{n} flights scored, {skipped} skipped; {len(lat)} updates in {wall:.0f} s")
+    print(f"\n{n} flights scored, {skipped} skipped; {len(lat)} updates in {wall:.0f} s "
+          f"({cpu:.0f} s CPU)")  # fmt: skip
     load1 = os.getloadavg()[0]
     print(f"load average before {load0[0]:.2f}, after {load1:.2f} ({os.cpu_count()} cores)")
     print(f"update latency: median {np.median(lat):.0f} ms, p99 {np.percentile(lat, 99):.0f} ms")
     print(f"samples per update: median {int(np.median(samples))}, {min(samples)}..{max(samples)}")
     print(f"deadline {args.deadline_ms:g} ms met: {1 - np.mean(late):.1%} of updates")
+    at_floor = np.mean(np.array(samples) <= settings.min_samples)
+    print(f"updates at the floor of {settings.min_samples} samples: {at_floor:.1%}")
+    print(f"interval content at the checkpoint: median {np.median(content):.0%}")
     print(f"{args.lead:g} s before the release:")
     print(f"  median within 0.3 s of the truth: {np.mean(within):.0%} ({sum(within)}/{n})")
-    print(f"  90 % interval contains the truth: {np.mean(covered):.0%} ({sum(covered)}/{n})")
+    print(f"  the release interval contains the truth: {np.mean(covered):.0%} ({sum(covered)}/{n})")
     print(f"  end point inside the 2-sigma ellipse: {np.mean(inside):.0%} ({sum(inside)}/{n})")
 
 

@@ -24,6 +24,7 @@ the median interval width.  With everything known the samples are copies of the 
 flight, so that row checks the harness (errors ~0).
 
     python benchmarks/prediction_budget.py [--flights 16] [--truth-seed 2000]
+                                           [--wind-window 5] [--variants N]
 """
 
 from __future__ import annotations
@@ -92,17 +93,20 @@ def main() -> None:
     ap.add_argument("--truth-seed", type=int, default=2000)
     ap.add_argument("--samples", type=int, default=32)
     ap.add_argument("--lead", type=float, default=1.0)
+    ap.add_argument("--wind-window", type=float, default=PredictorSettings.wind_window)
+    ap.add_argument("--variants", type=int, default=len(VARIANTS), help="the first N rows")
     args = ap.parse_args()
     base = reference_scenario(["wind.turbulence=moderate"])
-    fixed = {"seed": 7, "min_samples": args.samples, "max_samples": args.samples}
+    fixed = {"seed": 7, "min_samples": args.samples, "max_samples": args.samples,
+             "wind_window": args.wind_window}  # fmt: skip
     exact = {k: (0.0, 0.0, 0.0) for k in
              ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma")}  # fmt: skip
     load0, cpu0, wall0 = os.getloadavg()[0], time.process_time(), time.perf_counter()
     flights = [f for k in range(args.flights) if (f := truth_flight(base, args.truth_seed, k))]
-    results = {v: [] for v in VARIANTS}
+    results = {v: [] for v in VARIANTS[: args.variants]}
     worst_dt = 0.0
     for f in flights:
-        for v in VARIANTS:
+        for v in results:
             noisefree = "noise" in v
             settings = PredictorSettings(
                 **fixed, **(exact if noisefree else {}),
@@ -117,7 +121,8 @@ def main() -> None:
             results[v].append((c.release_error, c.covered, p.release_t_hi - p.release_t_lo))
     n = len(results[()])
     print(f"{len(flights)} truth flights of seed {args.truth_seed}, {n} scored at "
-          f"{args.lead:g} s before the release, {args.samples} samples")  # fmt: skip
+          f"{args.lead:g} s before the release, {args.samples} samples, wind window "
+          f"{args.wind_window:g} s")  # fmt: skip
     print(f"(truth state taken from the row nearest the estimate: at most {worst_dt:.3f} s off)")
     print(f"{'known':22s} {'median |err| s':>14s} {'within 0.3 s':>13s} {'covered':>8s} "
           f"{'width s':>8s}")  # fmt: skip

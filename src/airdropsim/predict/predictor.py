@@ -8,23 +8,26 @@
    under a settled canopy the ground velocity is the wind plus a zero-mean swing, while
    the carrier's decaying speed right after the opening is a trend), else each sample
    keeps its prior wind (the estimate updates the prior, ``predict/start.py``);
-2. takes ``n`` members of the sample pool (``predict/pool.py``) in an order drawn for
-   the update, draws their start from the estimate (``predict/start.py``);
+2. takes members of the sample pool (``predict/pool.py``) in an order drawn for the
+   update and draws their start from the estimate (``predict/start.py``);
 3. flies them on the compiled batch engine through the end point's phases of the Monte
    Carlo (``analysis.montecarlo.samples.plan_for``: the release watch, the mechanism
    delay, the folded fall or the wing deployment and pull-up), started at the estimate's
    time instead of the deployment; the release watch ends ``horizon`` seconds after the
    estimate at the latest (a sample still watching then is *undecided*: its release is
-   later than the horizon, which bounds the cost of the early updates);
-4. summarises them (``predict/prediction.py``).
+   later than the horizon, which bounds the cost of the early updates).  The floor of
+   ``min_samples`` is flown in one engine call, then batches of ``batch`` samples (one
+   per engine thread) while the next batch, costed as the slowest batch of this update
+   so far (before the first, the floor's call), still fits in the deadline less the
+   time kept for the summary (twice the last summary's), up to ``max_samples``;
+4. summarises them (``predict/prediction.py``): every prediction states its count.
 
 Reproducible: update ``u``'s sample ``k`` (its pool member and its normal draws) depends
-only on ``(seed, u, k)``, so a stream gives the same predictions whenever the sample
-counts are the same.  The count adapts to the deadline: the next update takes
-``0.8 deadline / c`` samples (within ``[min_samples, max_samples]``), ``c`` the
-per-sample wall time of the past updates (exponential mean, weight 1/2); with
-``min_samples = max_samples`` it is fixed and the predictions are the same on any
-machine.  An update that misses its deadline is still returned, marked ``late``.
+only on ``(seed, u, k)``, never on how the samples were batched, so a stream gives the
+same predictions whenever the sample counts are the same; with ``min_samples =
+max_samples`` the count is fixed and the predictions are the same on any machine.  An
+update that misses its deadline (the floor alone took longer) is still returned,
+marked ``late``.
 
 Known limit: the release watch starts at the estimate; a dwell (``release.dwell``)
 already partly held before it is not credited (the reference scenario's dwell is 0).
