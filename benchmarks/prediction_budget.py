@@ -75,7 +75,7 @@ class KnowingPredictor(Predictor):
         self.state_dt = 0.0
 
     def wind(self):
-        return (None, None) if "air" in self.known else super().wind()
+        return (None, None, None) if "air" in self.known else super().wind()
 
     def starts(self, est, members, normals, wind) -> SampleStarts:
         s = super().starts(est, members, normals, wind)

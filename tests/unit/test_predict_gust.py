@@ -51,11 +51,12 @@ def air():
     return envs, gusts, steady, math.radians(toward), d
 
 
-def conditioned(air, normals, t0=T0):
+def conditioned(air, normals, t0=T0, axes=(True, True)):
+    # an exact measurement: no covariance, a window of 1 ms (no gust change within it)
     envs, gusts, steady, _, _ = air
-    envs = envs.take(slice(None))
-    out = condition_gusts(envs, gusts, t0, steady[0, [0, 2]] + H, np.zeros((2, 2)), 5.0,
-                          steady, normals)  # fmt: skip
+    envs = envs.take(np.arange(N))  # a copy (a slice would be a view)
+    out = condition_gusts(envs, gusts, t0, steady[0, [0, 2]] + H, np.zeros((2, 2)),
+                          np.array(axes), 1e-3, steady, normals)  # fmt: skip
     return envs, out
 
 
@@ -64,9 +65,24 @@ def test_conditioned_tables_pass_through_the_measured_gust_now(air):
         envs, out = conditioned(air, np.zeros((N, 2)), t)
         for j in range(0, N, 500):
             g = table_value(t, envs.turb_t0[j], envs.turb_dt[j], envs.turbulence[j])
-            # between knots the spline of rho's cusp loses ~dt / tau = 0.2 %: 0.01 m/s
-            np.testing.assert_allclose([g[0], g[2]], H, atol=1e-9 if t == T0 else 0.01)
-        np.testing.assert_allclose(out[:, [0, 2]], air[2][:, [0, 2]] + H, atol=1e-9)
+            # the 1 ms window leaves a variance ratio ~2e-5: ~1e-4 m/s on a knot; between
+            # knots the spline of rho's cusp loses ~dt / tau = 0.2 %: 0.01 m/s
+            np.testing.assert_allclose([g[0], g[2]], H, atol=1e-3 if t == T0 else 0.01)
+        np.testing.assert_allclose(out[:, [0, 2]], air[2][:, [0, 2]] + H, atol=0.01)
+
+
+def test_one_settled_axis_conditions_the_other_through_their_covariance(air):
+    envs, _ = conditioned(air, np.zeros((N, 2)), axes=(False, True))  # z only
+    _, gusts, _, toward, d = air
+    k = int(round(T0 / envs.turb_dt[0]))
+    g = envs.turbulence[:, k]
+    e = np.array([[math.cos(toward), math.sin(toward)], [-math.sin(toward), math.cos(toward)]])
+    s0 = e.T @ np.diag([d["sigma_u"] ** 2, d["sigma_v"] ** 2]) @ e  # (x, z)
+    np.testing.assert_allclose(g[:, 2], H[1], atol=1e-3)  # as above
+    want = s0[0, 1] / s0[1, 1] * H[1]  # E[g_x | g_z]
+    sd = math.sqrt(s0[0, 0] - s0[0, 1] ** 2 / s0[1, 1])
+    assert np.mean(g[:, 0]) == pytest.approx(want, abs=4 * sd / math.sqrt(N))
+    assert np.std(g[:, 0]) == pytest.approx(sd, rel=0.1)
 
 
 @pytest.mark.parametrize("lag", [-3.0, 2.0, 8.0])

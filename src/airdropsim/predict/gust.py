@@ -5,23 +5,27 @@ scale length over the parachute's speed through the air mass: tens of seconds
 (``models.air.turbulence_settings``), far longer than the few seconds to the release.
 Under a settled canopy the window mean ``m`` of the horizontal ground velocity
 (``telemetry.wind_estimate``) measures the air's horizontal velocity over the last
-window: the steady wind plus the gust of now.  Each sample's own turbulence table
-``g_k`` (its own Dryden draw, ground axes) is replaced by a draw of the same process
-given that its horizontal gust at the estimate's time ``t0`` is ``h_k``:
+window: the steady wind plus the gust of now.  Right after the opening only some axes
+are settled (the carrier's speed still decays along the track while the cross-track
+velocity has followed the air); ``H`` holds the rows of the settled axes.  Sample ``k``
+measures its gust of now as ``y_k = H (m - w_k) + eps_k``, ``w_k`` its steady wind (after
+the ensemble update, ``predict/start.py``) and ``eps_k ~ N(0, R)`` the perturbed
+observation's error.  ``R = H (C + v I) H^T``: the wind estimate's covariance ``C`` plus
+the variance ``v`` of the gust of now about its window mean, for a first-order process
+``sigma_u^2 [1 - 2 (1 - e^-a) / a + 2 (a - 1 + e^-a) / a^2]``, ``a = W / tau_u`` (``W``
+the wind window, an upper bound of the window used).  Each sample's own turbulence table
+``g_k`` (its own Dryden draw, ground axes) becomes
 
-    g'_k(t) = g_k(t) + rho(|t - t0|) (h_k - g_k(t0))       per turbulence axis u, v
+    g'_k(t) = g_k(t) + S(t - t0) H^T (H S(0) H^T + R)^-1 (y_k - H g_k(t0))
 
-For a stationary Gaussian process ``g(t) - rho(|t - t0|) g(t0)`` is independent of
-``g(t0)``, so ``g'_k`` is an exact draw of the process given ``g(t0) = h_k`` (a
-constrained realisation, Hoffman & Ribak 1991).  ``rho`` is the Dryden autocorrelation
-of each axis (MIL-F-8785C): ``rho_u(s) = exp(-s / tau_u)`` along the mean wind,
-``rho_v(s) = (1 - s / (2 tau_v)) exp(-s / tau_v)`` across it.  The value is
-``h_k = m + e_k - w_k``, ``w_k`` the sample's steady wind (after the ensemble update,
-``predict/start.py``) and ``e_k ~ N(0, C_k)``, ``C_k`` the wind estimate's covariance
-plus the variance of the gust of now about its window mean, for a first-order process
-``sigma_u^2 [1 - 2 (1 - e^-a) / a + 2 (a - 1 + e^-a) / a^2]``, ``a = W / tau_u`` (the
-window ``W``).  The vertical gust keeps the sample's own draw: the descent rate that
-would measure it depends as much on the unknown drag area and mass.
+with ``S(s)`` the gust's horizontal covariance at lag ``s``: ``sigma_u^2 rho_u(s)`` along
+the mean wind and ``sigma_v^2 rho_v(s)`` across it, the Dryden autocorrelations
+``rho_u(s) = exp(-|s| / tau_u)`` and ``rho_v(s) = (1 - |s| / (2 tau_v)) exp(-|s| / tau_v)``
+(MIL-F-8785C).  For a stationary Gaussian process this is an exact draw of the process
+given the noisy measurement (a constrained realisation, Hoffman & Ribak 1991); with an
+exact measurement of both axes it passes through ``m - w_k`` at ``t0``.  The vertical
+gust keeps the sample's own draw: the descent rate that would measure it depends as
+much on the unknown drag area and mass.
 
 References
 ----------
@@ -46,14 +50,14 @@ __all__ = ["GustModel", "condition_gusts", "gust_model", "window_variance"]
 
 @dataclass(frozen=True)
 class GustModel:
-    """The Dryden time constants ``tau`` (n, 2: u, v), s, and ``sigma_u`` (n,), m/s, of
-    ``n`` samples' turbulence."""
+    """The Dryden time constants ``tau`` (n, 2: u, v), s, and intensities ``sigma``
+    (n, 2: u, v), m/s, of ``n`` samples' turbulence."""
 
     tau: np.ndarray
-    sigma_u: np.ndarray
+    sigma: np.ndarray
 
     def take(self, index) -> GustModel:
-        return GustModel(self.tau[index], self.sigma_u[index])
+        return GustModel(self.tau[index], self.sigma[index])
 
 
 def gust_model(scenarios) -> GustModel | None:
@@ -64,16 +68,18 @@ def gust_model(scenarios) -> GustModel | None:
         if "sigma_u" not in d:
             return None
         v = float(d["airspeed"])
-        rows.append((float(d["length_u"]) / v, float(d["length_v"]) / v, float(d["sigma_u"])))
+        rows.append((float(d["length_u"]) / v, float(d["length_v"]) / v,
+                     float(d["sigma_u"]), float(d["sigma_v"])))  # fmt: skip
     a = np.array(rows, dtype=float)
-    return GustModel(np.ascontiguousarray(a[:, :2]), a[:, 2].copy())
+    return GustModel(np.ascontiguousarray(a[:, :2]), np.ascontiguousarray(a[:, 2:]))
 
 
 def window_variance(sigma: np.ndarray, tau: np.ndarray, window: float) -> np.ndarray:
     """Variance of a first-order gust now about its mean over the last ``window`` s,
     m^2/s^2 (module docstring)."""
     a = window / np.asarray(tau, dtype=float)
-    return sigma**2 * (1.0 - 2.0 * (-np.expm1(-a)) / a + 2.0 * (a + np.expm1(-a)) / a**2)
+    v = 1.0 - 2.0 * (-np.expm1(-a)) / a + 2.0 * (a + np.expm1(-a)) / a**2
+    return np.asarray(sigma, dtype=float) ** 2 * np.clip(v, 0.0, None)
 
 
 def _rho(s: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -88,6 +94,7 @@ def condition_gusts(
     t0: float,
     measured: np.ndarray,
     cov: np.ndarray,
+    axes: np.ndarray,
     window: float,
     steady: np.ndarray,
     normals: np.ndarray,
@@ -105,6 +112,8 @@ def condition_gusts(
         The estimate's time, s.
     measured, cov : ndarray (2,), (2, 2)
         The window mean of the horizontal ground velocity (x, z), m/s, and its covariance.
+    axes : ndarray (2,) of bool
+        The settled axes (x, z): the measurement's rows ``H``.
     window : float
         The window's length, s.
     steady : ndarray (n, 3)
@@ -119,23 +128,34 @@ def condition_gusts(
     """
     n = steady.shape[0]
     air = steady.copy()
-    extra = window_variance(gusts.sigma_u, gusts.tau[:, 0], window)
+    h = np.eye(2)[np.asarray(axes, dtype=bool)]
+    k = h.shape[0]
+    extra = window_variance(gusts.sigma[:, 0], gusts.tau[:, 0], window)
     for j in range(n):
         if envs.wind[j, W_TURB_ON] == 0.0:
             continue
-        c = np.asarray(cov, dtype=float) + extra[j] * np.eye(2)
-        h = measured + np.linalg.cholesky(c + 1e-12 * np.eye(2)) @ normals[j] - steady[j, [0, 2]]
         rows = int(envs.turb_rows[j])
         table = envs.turbulence[j, :rows]
-        g0 = np.asarray(table_value(t0, envs.turb_t0[j], envs.turb_dt[j], table))
+        g0 = np.asarray(table_value(t0, envs.turb_t0[j], envs.turb_dt[j], table))[[0, 2]]
         toward = np.radians(envs.wind[j, W_FROM_HEADING] + 180.0 if envs.wind[j, W_SPEED] > 0
                             else 0.0)  # fmt: skip
-        e_u = np.array([np.cos(toward), 0.0, np.sin(toward)])
-        e_v = np.array([-np.sin(toward), 0.0, np.cos(toward)])
-        dh = np.array([h[0], 0.0, h[1]]) - np.array([g0[0], 0.0, g0[2]])
+        e = np.array([[np.cos(toward), np.sin(toward)], [-np.sin(toward), np.cos(toward)]])
+        var = gusts.sigma[j] ** 2  # (u, v)
+        s0 = e.T @ np.diag(var) @ e  # the gust's covariance in (x, z)
+        r = h @ (np.asarray(cov, dtype=float) + extra[j] * np.eye(2)) @ h.T
+        c = h @ s0 @ h.T + r + 1e-12 * np.eye(k)
+        y = h @ (measured - steady[j, [0, 2]]) + np.linalg.cholesky(r + 1e-12 * np.eye(k)) @ (
+            normals[j, :k]
+        )  # fmt: skip
+        gain = np.linalg.solve(c, y - h @ g0)  # (H S0 H^T + R)^-1 (y + eps - H g0)
         lag = envs.turb_t0[j] + envs.turb_dt[j] * np.arange(rows) - t0
-        rho = _rho(lag, gusts.tau[j])
-        table += (rho[:, :1] * (dh @ e_u)) * e_u + (rho[:, 1:] * (dh @ e_v)) * e_v
-        air[j, [0, 2]] = steady[j, [0, 2]] + h
-        air[j, 1] += g0[1]
+        rho = _rho(lag, gusts.tau[j])  # (rows, 2)
+        # Sigma(s) H^T gain, Sigma(s) = E^T diag(var rho(s)) E, per row: (rows, 2) in (x, z)
+        coef = (e @ (h.T @ gain)) * var  # (2,): u, v weights
+        dxz = (rho * coef) @ e
+        table[:, 0] += dxz[:, 0]
+        table[:, 2] += dxz[:, 1]
+        g_now = g0 + (coef @ e)  # rho(0) = 1
+        air[j, [0, 2]] = steady[j, [0, 2]] + g_now
+        air[j, 1] += np.asarray(table_value(t0, envs.turb_t0[j], envs.turb_dt[j], table))[1]
     return air

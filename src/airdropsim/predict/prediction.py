@@ -120,8 +120,9 @@ class Prediction:
     end_n : int
         The end points it is made of (the ellipses widen for few, module docstring).
     wind_x, wind_z : float
-        Mean wind the samples flew in, m/s; ``wind_source`` ``"estimate"`` (the settled
-        history) or ``"prior"`` (the scenario's wind and dispersion).
+        Mean steady wind the samples flew in, m/s; ``wind_source`` ``"estimate"`` (both
+        axes of the settled history), ``"estimate x"`` or ``"estimate z"`` (one settled
+        axis) or ``"prior"`` (the scenario's wind and dispersion).
     recommendation, reason : str
         ``cut``, ``wait`` or ``abort``, and why.
     latency, deadline : float

@@ -124,19 +124,29 @@ class Predictor:
         self._reserve = FIRST_RESERVE
 
     # ------------------------------------------------------------------ the wind
-    def wind(self) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """The settled wind estimate of the history (mean (3,), covariance of x, z), or
-        ``(None, None)`` while the history is shorter than the window or not settled."""
-        w = self.settings.wind_window
-        if not self._t or self._t[-1] - self._t[0] < w:
-            return None, None
+    def wind(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+        """The wind estimate of the history and which of its axes are settled.
+
+        The window is the last ``wind_window`` seconds, or the whole history when it is
+        shorter but at least ``min_wind_window``.  An axis (x, z) is settled when its
+        drift between the window's halves is at most ``settled_drift``: right after the
+        opening the carrier's decaying speed is a trend along the track, while the
+        cross-track velocity has settled already.  Returns the mean (3,), its covariance
+        (x, z) and the settled mask (2,), or ``(None, None, None)`` without a settled
+        axis.
+        """
+        st = self.settings
+        span = self._t[-1] - self._t[0] if self._t else 0.0
+        if span < st.min_wind_window:
+            return None, None, None
         try:
-            est = estimate_wind(np.array(self._t), np.array(self._v), w)
+            est = estimate_wind(np.array(self._t), np.array(self._v), min(st.wind_window, span))
         except ValueError:
-            return None, None
-        if np.any(np.abs(est.drift) > self.settings.settled_drift):
-            return None, None
-        return est.wind, est.covariance
+            return None, None, None
+        settled = np.abs(est.drift) <= st.settled_drift
+        if not settled.any():
+            return None, None, None
+        return est.wind, est.covariance, settled
 
     # ---------------------------------------------------------------- one update
     def observe(self, est: Estimate) -> None:
@@ -202,7 +212,7 @@ class Predictor:
             height=float(est.position[1]),
             wind_x=float(mean_wind[0]),
             wind_z=float(mean_wind[2]),
-            wind_source="prior" if wind[0] is None else "estimate",
+            wind_source=_source(wind[2]),
             latency=latency,
             deadline=st.deadline,
             late=latency > st.deadline,
@@ -240,7 +250,7 @@ class Predictor:
         return draw_starts(
             est, self.spec, self.pool.params[members], self.pool.envs.take(members), normals,
             self.settings, wind[0], wind[1], self.prior_wind_cov, self.gust_sigma,
-            None if self.gusts is None else self.gusts.take(members),
+            None if self.gusts is None else self.gusts.take(members), wind[2],
         )  # fmt: skip
 
 
@@ -251,6 +261,13 @@ class _Flown:
     rows: list[dict]
     censored: np.ndarray
     wind: np.ndarray
+
+
+def _source(settled: np.ndarray | None) -> str:
+    """``wind_source``: ``prior``, ``estimate`` (both axes) or ``estimate x``/``z``."""
+    if settled is None:
+        return "prior"
+    return "estimate" if settled.all() else f"estimate {'x' if settled[0] else 'z'}"
 
 
 def _watch_until(plan, horizon: float) -> tuple:

@@ -49,9 +49,11 @@ class PredictorSettings:
         the estimate (one update period at 10 Hz), s.
     wind_window : float
         Length of the history window of the wind estimate, s.
+    min_wind_window : float
+        A history shorter than ``wind_window`` but at least this long is used whole, s.
     settled_drift : float
-        The wind window is settled when each horizontal axis's drift (second half's
-        mean minus the first's) is at most this, m/s.
+        A horizontal axis of the wind window is settled when its drift (second half's
+        mean minus the first's) is at most this, m/s; only settled axes are used.
     air_sigma : float
         Allowance for the air-relative velocity's direction when the canopy's direction
         is estimated from the airflow, m/s: the gust and the swing, which the wind
@@ -81,6 +83,7 @@ class PredictorSettings:
     abort_probability: float = 0.5
     cut_lead: float = 0.1
     wind_window: float = 5.0
+    min_wind_window: float = 1.0
     horizon: float = 10.0
     condition_gusts: bool = True
     settled_drift: float = 1.0
@@ -118,6 +121,9 @@ class PredictorSettings:
             raise bad("cut_lead", "must be a non-negative number of seconds", self.cut_lead)
         if not (math.isfinite(self.wind_window) and self.wind_window > 0):
             raise bad("wind_window", "must be a positive number of seconds", self.wind_window)
+        w = self.min_wind_window
+        if not (math.isfinite(w) and 0 < w <= self.wind_window):
+            raise bad("min_wind_window", "must be in (0, wind_window]", self.min_wind_window)
         if not (math.isfinite(self.horizon) and self.horizon > 0):
             raise bad("horizon", "must be a positive number of seconds", self.horizon)
         for name in ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma"):

@@ -94,16 +94,19 @@ def _cone(axis: np.ndarray, sigma: np.ndarray, normals: np.ndarray) -> np.ndarra
     return d / np.linalg.norm(d, axis=1)[:, None]
 
 
-def _wind_update(prior, prior_cov, mean, cov, gust_sigma, normals) -> np.ndarray:
-    """Each sample's prior wind (n, 2) updated with the wind estimate (ensemble Kalman
-    filter with perturbed observations, Evensen 1994): ``w = w_p + K (m_k - w_p)``,
-    ``K = P (P + R)^-1``, ``m_k`` the estimate plus its own error draw, ``R`` the
-    estimate's covariance plus the unresolved gust's variance."""
-    r = np.asarray(cov, dtype=float) + gust_sigma**2 * np.eye(2)
+def _wind_update(prior, prior_cov, mean, cov, gust_sigma, normals, axes) -> np.ndarray:
+    """Each sample's prior wind (n, 2) updated with the wind estimate's settled ``axes``
+    (ensemble Kalman filter with perturbed observations, Evensen 1994):
+    ``w = w_p + K (m_k - H w_p)``, ``K = P H^T (H P H^T + R)^-1``, ``H`` the rows of the
+    settled axes, ``m_k`` the estimate plus its own error draw, ``R`` the estimate's
+    covariance plus the unresolved gust's variance."""
+    h = np.eye(2)[axes]
+    r = h @ (np.asarray(cov, dtype=float) + gust_sigma**2 * np.eye(2)) @ h.T
     p = np.zeros((2, 2)) if prior_cov is None else np.asarray(prior_cov, dtype=float)
-    gain = p @ np.linalg.inv(p + r + 1e-12 * np.eye(2))
-    meas = mean + normals @ np.linalg.cholesky(r + 1e-12 * np.eye(2)).T
-    return prior + (meas - prior) @ gain.T
+    jitter = 1e-12 * np.eye(h.shape[0])
+    gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + r + jitter)
+    meas = mean[axes] + normals[:, : h.shape[0]] @ np.linalg.cholesky(r + jitter).T
+    return prior + (meas - prior @ h.T) @ gain.T
 
 
 def draw_starts(
@@ -118,6 +121,7 @@ def draw_starts(
     prior_cov: np.ndarray | None = None,
     gust_sigma: float = 0.0,
     gusts: GustModel | None = None,
+    settled: np.ndarray | None = None,
 ) -> SampleStarts:
     """The descent states and air of the samples (module docstring).
 
@@ -146,6 +150,8 @@ def draw_starts(
     gusts : GustModel or None
         The samples' Dryden constants: with a settled wind estimate each sample's gust
         is conditioned on it (``predict/gust.py``); None: the samples keep their own.
+    settled : ndarray (2,) of bool, optional
+        The settled axes (x, z) of the wind estimate, the only ones used (default both).
     """
     n = params.shape[0]
     pos = est.position + normals[:, 0:3] * _sigma(est.position_sigma, settings.position_sigma)
@@ -153,15 +159,16 @@ def draw_starts(
     tilt = normals[:, 6:9] * _sigma(est.attitude_sigma, settings.attitude_sigma)
     dcm = Rotation.from_rotvec(tilt).as_matrix() @ est.dcm  # R(dtheta) C_meas
     rates = est.body_rates + normals[:, 9:12] * _sigma(est.rate_sigma, settings.rate_sigma)
-    envs = envs.take(slice(None))  # own copy
+    envs = envs.take(np.arange(n))  # own copy (its tables may be conditioned in place)
     prior = steady_wind(envs.wind[:, W_SPEED], envs.wind[:, W_FROM_HEADING])
+    axes = np.ones(2, dtype=bool) if settled is None else np.asarray(settled, dtype=bool)
     if wind_mean is not None:
         wh = _wind_update(prior[:, [0, 2]], prior_cov, wind_mean[[0, 2]], wind_cov,
-                          gust_sigma, normals[:, 14:16])  # fmt: skip
+                          gust_sigma, normals[:, 14:16], axes)  # fmt: skip
         wind = np.column_stack([wh[:, 0], np.zeros(n), wh[:, 1]])
         air = wind
         if gusts is not None:  # before the prior wind is overwritten: the tables' u axes
-            air = condition_gusts(envs, gusts, est.t, wind_mean[[0, 2]], wind_cov,
+            air = condition_gusts(envs, gusts, est.t, wind_mean[[0, 2]], wind_cov, axes,
                                   settings.wind_window, wind, normals[:, 16:18])  # fmt: skip
         speed, heading = wind_speed_heading(wind)
         envs.wind[:, W_SPEED] = speed
@@ -176,10 +183,12 @@ def draw_starts(
     v_sigma = float(
         np.hypot(np.max(_sigma(est.velocity_sigma, settings.velocity_sigma)), settings.air_sigma)
     )
+    # the air's spread per axis: the estimate's on a settled axis, else the prior winds'
+    # over the pool (not this batch's, so that a sample does not depend on its batch)
+    spread = np.zeros(2) if prior_cov is None else np.diag(prior_cov).copy()
     if wind_cov is not None:
-        v_sigma = float(np.hypot(v_sigma, np.sqrt(np.max(np.diag(wind_cov)))))
-    elif prior_cov is not None:  # the prior winds' spread over the pool, not this batch's
-        v_sigma = float(np.hypot(v_sigma, np.sqrt(np.max(np.diag(prior_cov)))))
+        spread[axes] = np.diag(wind_cov)[axes]
+    v_sigma = float(np.hypot(v_sigma, np.sqrt(np.max(spread))))
     a_sigma = float(np.max(_sigma(est.attitude_sigma, settings.attitude_sigma)[[0, 2]]))
     # the direction only: ``from_uav`` puts the canopy at the model's own riser length
     canopy = canopy_along_riser(
