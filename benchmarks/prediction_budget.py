@@ -15,8 +15,8 @@ know:
 * ``air``: every sample flies the flight's own air (steady wind and turbulence table)
   and keeps it (no wind update from the history).
 
-The first row is the predictor without the gust conditioning (``predict/gust.py``),
-every other row has it (the default).
+The first row is the predictor with the gust conditioning (``predict/gust.py``), every
+other row is without it (the default).
 
 Prints, for each variant, the median absolute error of the median release time, the
 fraction of flights within 0.3 s, the fraction whose interval contains the truth, and
@@ -45,7 +45,7 @@ from airdropsim.predict.start import SampleStarts
 from airdropsim.scenario.load import reference_scenario
 
 VARIANTS = (
-    ("unconditioned gusts",),
+    ("conditioned gusts",),
     (),
     ("noise",),
     ("state",),
@@ -110,7 +110,7 @@ def main() -> None:
             noisefree = "noise" in v
             settings = PredictorSettings(
                 **fixed, **(exact if noisefree else {}),
-                condition_gusts="unconditioned gusts" not in v,
+                condition_gusts="conditioned gusts" in v,
             )  # fmt: skip
             pred = KnowingPredictor(base, settings, f, v)
             c = check_at(pred, replace(f, telemetry=f.exact) if noisefree else f, args.lead)

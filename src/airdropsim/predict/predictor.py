@@ -17,9 +17,9 @@
    estimate at the latest (a sample still watching then is *undecided*: its release is
    later than the horizon, which bounds the cost of the early updates).  The floor of
    ``min_samples`` is flown in one engine call, then batches of ``batch`` samples (one
-   per engine thread) while the next batch, costed as the slowest batch of this update
-   so far (before the first, the floor's call), still fits in the deadline less the
-   time kept for the summary (twice the last summary's), up to ``max_samples``;
+   per engine thread) while the next batch, costed as 1.5 times the slowest batch of
+   this update so far (before the first, the floor's call), still fits in the deadline
+   less the time kept for the summary (twice the last summary's), up to ``max_samples``;
 4. summarises them (``predict/prediction.py``): every prediction states its count.
 
 Reproducible: update ``u``'s sample ``k`` (its pool member and its normal draws) depends
@@ -59,6 +59,10 @@ from airdropsim.telemetry.wind_estimate import estimate_wind
 
 __all__ = ["Predictor"]
 
+#: A batch is costed at this many times the slowest batch of the update so far: under
+#: load the wall time of equal batches varies by tens of per cent (measured: aiming at
+#: 1.0 times put 6 % of the updates over a 200 ms deadline, by up to ~15 ms).
+BATCH_MARGIN = 1.5
 #: The time kept for summarising the samples: this many times the last summary's wall time.
 RESERVE_FACTOR = 2.0
 #: The reserve before any summary was timed, s.
@@ -188,7 +192,7 @@ class Predictor:
             # next batch, costed as the slowest batch of this update so far (before the
             # first, as the floor's call), fits in what is left of the deadline
             m = st.min_samples if n == 0 else min(self.batch, st.max_samples - n)
-            cost = worst or floor_wall
+            cost = BATCH_MARGIN * (worst or floor_wall)
             if n and time.perf_counter() - start + cost + self._reserve > st.deadline:
                 break
             t0 = time.perf_counter()

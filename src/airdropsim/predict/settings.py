@@ -60,7 +60,9 @@ class PredictorSettings:
         estimate does not resolve (``telemetry.canopy_estimate``).
     condition_gusts : bool
         With a settled wind estimate, condition each sample's gust of now on it (the
-        gust persists: ``predict/gust.py``); False: each sample keeps its own draw.
+        gust persists: ``predict/gust.py``); False (the default): each sample keeps its
+        own draw.  Off because in short descents the window is not settled in time and
+        its lagging mean made the predictions worse (docs/prediction.md, error budget).
     horizon : float
         The release watch ends this long after the estimate at the latest, s (a later
         release is reported as beyond the horizon).
@@ -85,7 +87,7 @@ class PredictorSettings:
     wind_window: float = 5.0
     min_wind_window: float = 1.0
     horizon: float = 10.0
-    condition_gusts: bool = True
+    condition_gusts: bool = False
     settled_drift: float = 1.0
     air_sigma: float = 1.0
     position_sigma: tuple[float, float, float] = (2.1, 3.5, 2.1)
