@@ -6,12 +6,16 @@ replayed up to one second before their true release; the predictor (multibody, 3
 samples fixed, seed 1) predicts there from the history.  The full 10 Hz replay of 50
 flights is ``benchmarks/prediction.py``; its figures are in docs/prediction.md.
 
-With 12 scored flights a rate's binomial standard error is ~0.1, so the bounds are the
-issue's targets less about one standard error, where a test of the target itself would
-fail on a correct predictor one time in three.  Measured (seeds as here): the true end
-point inside the 2-sigma ellipse in 12 of 12 flights, the 90 % interval containing the
-true release in 11 of 12.  The issue's third target, the median within 0.3 s of the
-truth in 90 % of flights, is not met (3 of 12; docs/prediction.md) and is not asserted.
+Measured (seeds as here, 16 flights scored): the true end point inside the
+(predictive) 2-sigma ellipse in 15 of 16, the interval containing the true release in
+15 of 16.  With a fixed count and fixed seeds the figures are deterministic; the
+bounds leave two flights of margin (80 %, 13 of 16) for what can legitimately move a
+borderline flight, floating point on another platform or a change of the integrator's
+steps: one end point lies at 2.75 sigma, and several true releases lie within 0.1 s of
+an interval's end.  The 80 % is also the issue's lower target for the interval (its
+ellipse target, 85 %, would leave one flight).  The issue's third target, the median
+within 0.3 s of the truth in 90 % of flights, is not met (3 of 16; docs/prediction.md,
+the error budget) and is not asserted.
 """
 
 from __future__ import annotations
@@ -52,9 +56,11 @@ def checks():
 
 def test_end_point_lies_in_its_two_sigma_ellipse(checks):
     inside = np.mean([c.end_distance <= 2.0 for c in checks])
-    assert inside >= 0.75  # the issue's 85 % less one binomial standard error
+    assert inside >= 0.8  # measured 15 / 16; two flights of margin (module docstring)
 
 
 def test_release_interval_covers_the_truth_without_being_vague(checks):
     covered = np.mean([c.covered for c in checks])
-    assert covered >= 0.7  # the issue's 80 % less one standard error
+    assert covered >= 0.8  # measured 15 / 16; the issue's lower target (module docstring)
+    # the interval of 32 samples is their range: it claims 31 / 33 = 94 % (Wilks)
+    assert all(c.prediction.release_t_content >= 0.9 for c in checks)

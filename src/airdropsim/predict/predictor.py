@@ -18,8 +18,9 @@
    later than the horizon, which bounds the cost of the early updates).  The floor of
    ``min_samples`` is flown in one engine call, then batches of ``batch`` samples (one
    per engine thread) while the next batch, costed as 1.5 times the slowest batch of
-   this update so far (before the first, the floor's call), still fits in the deadline
-   less the time kept for the summary (twice the last summary's), up to ``max_samples``;
+   this update so far (before the first, the floor's call per sample), still fits in
+   the deadline less the time kept for the summary (twice the last summary's), up to
+   ``max_samples``;
 4. summarises them (``predict/prediction.py``): every prediction states its count.
 
 Reproducible: update ``u``'s sample ``k`` (its pool member and its normal draws) depends
@@ -190,9 +191,9 @@ class Predictor:
         while n < st.max_samples:
             # the floor is one call; then batches of one sample per thread while the
             # next batch, costed as the slowest batch of this update so far (before the
-            # first, as the floor's call), fits in what is left of the deadline
+            # first, the floor's call per sample), with a margin, fits in what is left
             m = st.min_samples if n == 0 else min(self.batch, st.max_samples - n)
-            cost = BATCH_MARGIN * (worst or floor_wall)
+            cost = BATCH_MARGIN * (worst or floor_wall * m / st.min_samples)
             if n and time.perf_counter() - start + cost + self._reserve > st.deadline:
                 break
             t0 = time.perf_counter()
