@@ -128,9 +128,9 @@ def test_samples_flown_in_batches_give_the_prediction_of_one_call(logs, tmp_path
     # fly the same 8 samples as one call of 8: a sample depends on (seed, u, k) only
     s, frame, tlog, _ = logs
     series = read_tlog(tlog, frame).select(np.arange(3))
-    one, _ = run_stream(Predictor(s, SETTINGS), series, tmp_path / "a.csv")
-    batched = PredictorSettings(**{**asdict(SETTINGS), "min_samples": 3, "batch": 1,
-                                   "deadline": 1000.0})  # fmt: skip
+    roomy = {**asdict(SETTINGS), "deadline": 1000.0}  # the deadline is a field too
+    one, _ = run_stream(Predictor(s, PredictorSettings(**roomy)), series, tmp_path / "a.csv")
+    batched = PredictorSettings(**{**roomy, "min_samples": 3, "batch": 1})
     many, _ = run_stream(Predictor(s, batched), series, tmp_path / "b.csv")
     assert [p.samples for p in many] == [8, 8, 8]
     assert same(predictions(many), predictions(one))
