@@ -10,7 +10,8 @@ measurement whose error adds the turbulence's gust variance, which a window mean
 not resolve (an ensemble Kalman update, Evensen 1994): in calm air the estimate rules,
 in turbulence the prior keeps most of its weight.  The updated wind is constant with
 height; the sample's own turbulence adds to it.  While the history is not settled the
-sample keeps its prior wind.  The canopy is taut along the riser
+sample keeps its prior wind; with it, each sample's gust of now is conditioned on it too
+(``predict/gust.py``: the gust persists for tens of seconds).  The canopy is taut along the riser
 (``telemetry.canopy_estimate``) with its direction dispersed in a cone of the estimated
 1-sigma angle, and swings with the UAV as one pendulum (the chute's angular velocity the
 UAV's); the swivel starts at rest, the canopy modes at their static equilibrium
@@ -37,11 +38,12 @@ from airdropsim.models.registry import ModelSpec
 from airdropsim.models.uav_state import UavState
 from airdropsim.physics.environment import EnvironmentBatch, sample_environment
 from airdropsim.physics.wind import SHEAR_NONE, W_FROM_HEADING, W_SHEAR_MODEL, W_SPEED
+from airdropsim.predict.gust import GustModel, condition_gusts
 from airdropsim.telemetry.canopy_estimate import canopy_along_riser
 from airdropsim.telemetry.estimate import Estimate
 
 #: Number of standard normal draws per sample (:func:`draw_starts`).
-N_NORMALS = 16
+N_NORMALS = 18
 
 __all__ = ["N_NORMALS", "SampleStarts", "draw_starts", "steady_wind", "wind_speed_heading"]
 
@@ -92,16 +94,19 @@ def _cone(axis: np.ndarray, sigma: np.ndarray, normals: np.ndarray) -> np.ndarra
     return d / np.linalg.norm(d, axis=1)[:, None]
 
 
-def _wind_update(prior, prior_cov, mean, cov, gust_sigma, normals) -> np.ndarray:
-    """Each sample's prior wind (n, 2) updated with the wind estimate (ensemble Kalman
-    filter with perturbed observations, Evensen 1994): ``w = w_p + K (m_k - w_p)``,
-    ``K = P (P + R)^-1``, ``m_k`` the estimate plus its own error draw, ``R`` the
-    estimate's covariance plus the unresolved gust's variance."""
-    r = np.asarray(cov, dtype=float) + gust_sigma**2 * np.eye(2)
+def _wind_update(prior, prior_cov, mean, cov, gust_sigma, normals, axes) -> np.ndarray:
+    """Each sample's prior wind (n, 2) updated with the wind estimate's settled ``axes``
+    (ensemble Kalman filter with perturbed observations, Evensen 1994):
+    ``w = w_p + K (m_k - H w_p)``, ``K = P H^T (H P H^T + R)^-1``, ``H`` the rows of the
+    settled axes, ``m_k`` the estimate plus its own error draw, ``R`` the estimate's
+    covariance plus the unresolved gust's variance."""
+    h = np.eye(2)[axes]
+    r = h @ (np.asarray(cov, dtype=float) + gust_sigma**2 * np.eye(2)) @ h.T
     p = np.zeros((2, 2)) if prior_cov is None else np.asarray(prior_cov, dtype=float)
-    gain = p @ np.linalg.inv(p + r + 1e-12 * np.eye(2))
-    meas = mean + normals @ np.linalg.cholesky(r + 1e-12 * np.eye(2)).T
-    return prior + (meas - prior) @ gain.T
+    jitter = 1e-12 * np.eye(h.shape[0])
+    gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + r + jitter)
+    meas = mean[axes] + normals[:, : h.shape[0]] @ np.linalg.cholesky(r + jitter).T
+    return prior + (meas - prior @ h.T) @ gain.T
 
 
 def draw_starts(
@@ -115,6 +120,8 @@ def draw_starts(
     wind_cov: np.ndarray | None,
     prior_cov: np.ndarray | None = None,
     gust_sigma: float = 0.0,
+    gusts: GustModel | None = None,
+    settled: np.ndarray | None = None,
 ) -> SampleStarts:
     """The descent states and air of the samples (module docstring).
 
@@ -128,9 +135,9 @@ def draw_starts(
         The samples' packed parameters.
     envs : EnvironmentBatch
         The samples' air (a copy is returned with the wind written in).
-    normals : ndarray (n, 16)
+    normals : ndarray (n, 18)
         Standard normal draws of each sample (columns: position 0-2, velocity 3-5,
-        attitude 6-8, rates 9-11, canopy cone 12-13, wind 14-15).
+        attitude 6-8, rates 9-11, canopy cone 12-13, wind 14-15, gust 16-17).
     settings : PredictorSettings
         The default sigmas.
     wind_mean, wind_cov : ndarray (3,), (2, 2) or None
@@ -140,6 +147,11 @@ def draw_starts(
     gust_sigma : float
         1-sigma of the turbulence's horizontal gust (Dryden), m/s: what a window mean
         of the ground velocity does not resolve.
+    gusts : GustModel or None
+        The samples' Dryden constants: with a settled wind estimate each sample's gust
+        is conditioned on it (``predict/gust.py``); None: the samples keep their own.
+    settled : ndarray (2,) of bool, optional
+        The settled axes (x, z) of the wind estimate, the only ones used (default both).
     """
     n = params.shape[0]
     pos = est.position + normals[:, 0:3] * _sigma(est.position_sigma, settings.position_sigma)
@@ -147,33 +159,40 @@ def draw_starts(
     tilt = normals[:, 6:9] * _sigma(est.attitude_sigma, settings.attitude_sigma)
     dcm = Rotation.from_rotvec(tilt).as_matrix() @ est.dcm  # R(dtheta) C_meas
     rates = est.body_rates + normals[:, 9:12] * _sigma(est.rate_sigma, settings.rate_sigma)
-    envs = envs.take(slice(None))  # own copy
+    envs = envs.take(np.arange(n))  # own copy (its tables may be conditioned in place)
     prior = steady_wind(envs.wind[:, W_SPEED], envs.wind[:, W_FROM_HEADING])
+    axes = np.ones(2, dtype=bool) if settled is None else np.asarray(settled, dtype=bool)
     if wind_mean is not None:
         wh = _wind_update(prior[:, [0, 2]], prior_cov, wind_mean[[0, 2]], wind_cov,
-                          gust_sigma, normals[:, 14:16])  # fmt: skip
+                          gust_sigma, normals[:, 14:16], axes)  # fmt: skip
         wind = np.column_stack([wh[:, 0], np.zeros(n), wh[:, 1]])
+        air = wind
+        if gusts is not None:  # before the prior wind is overwritten: the tables' u axes
+            air = condition_gusts(envs, gusts, est.t, wind_mean[[0, 2]], wind_cov, axes,
+                                  settings.wind_window, wind, normals[:, 16:18])  # fmt: skip
         speed, heading = wind_speed_heading(wind)
         envs.wind[:, W_SPEED] = speed
         envs.wind[:, W_FROM_HEADING] = heading
         envs.wind[:, W_SHEAR_MODEL] = SHEAR_NONE
         envs.profile_levels[:] = 0.0  # a constant wind replaces a profile
     else:
-        wind = prior
+        wind = air = prior
     xyzw = Rotation.from_matrix(dcm).as_quat()  # as models.uav_state.dcm_to_quat, batched
     quats = np.column_stack([xyzw[:, 3], xyzw[:, :3]])
     quats = np.where(quats[:, :1] < 0.0, -quats, quats)
     v_sigma = float(
         np.hypot(np.max(_sigma(est.velocity_sigma, settings.velocity_sigma)), settings.air_sigma)
     )
+    # the air's spread per axis: the estimate's on a settled axis, else the prior winds'
+    # over the pool (not this batch's, so that a sample does not depend on its batch)
+    spread = np.zeros(2) if prior_cov is None else np.diag(prior_cov).copy()
     if wind_cov is not None:
-        v_sigma = float(np.hypot(v_sigma, np.sqrt(np.max(np.diag(wind_cov)))))
-    else:
-        v_sigma = float(np.hypot(v_sigma, np.max(np.std(wind, axis=0))))
+        spread[axes] = np.diag(wind_cov)[axes]
+    v_sigma = float(np.hypot(v_sigma, np.sqrt(np.max(spread))))
     a_sigma = float(np.max(_sigma(est.attitude_sigma, settings.attitude_sigma)[[0, 2]]))
     # the direction only: ``from_uav`` puts the canopy at the model's own riser length
     canopy = canopy_along_riser(
-        pos, vel, quats, rates, wind, 1.0, attitude_sigma=a_sigma, velocity_sigma=v_sigma
+        pos, vel, quats, rates, air, 1.0, attitude_sigma=a_sigma, velocity_sigma=v_sigma
     )
     axis = -_cone(canopy.direction, canopy.angle_sigma, normals[:, 12:14])
     y = np.empty((n, spec.state_size))
