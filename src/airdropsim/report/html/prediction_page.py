@@ -52,7 +52,7 @@ PREDICT_UNITS = {
     "deadline": "s",
 }
 #: Columns that are bookkeeping, not predictions: in the table, not plotted.
-NOT_PLOTTED = ("update", "samples", "released", "undecided", "failed", "deadline")
+NOT_PLOTTED = ("update", "samples", "released", "undecided", "failed", "deadline", "end_n")
 
 
 def _name_unit(header: str) -> tuple[str, str]:
