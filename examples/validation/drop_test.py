@@ -235,10 +235,11 @@ def write_inflated_state(path: Path, scenario, raw, cols, t_handoff: float) -> d
     """
     from airdropsim.models import layout as L
     from airdropsim.models import multibody
+    from airdropsim.models.work import new_work
 
     i = int(np.argmin(np.abs(raw.t - t_handoff)))
     y = np.ascontiguousarray(raw.y[i])
-    w_chute = multibody.kinematics(y, pack_params(scenario))[5]  # ground axes, rad/s
+    w_chute = multibody.kinematics(y, pack_params(scenario), new_work())[5].copy()  # ground, rad/s
 
     def vec(*names):
         return [float(cols[n][i]) for n in names]
