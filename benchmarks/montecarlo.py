@@ -12,7 +12,8 @@ drawn), at the scenario tolerances (RK45, rtol = atol = 1e-6):
   release, mechanism delay, wing deployment and pull-up to verified level flight
   (``analysis/mission_samples.py``).
 
-The issue asks the mission rate to be at least half the descent-only rate.
+The speed issue asks 1,000 descent-only samples per second on 2 cores and the mission rate
+at 0.6 times the descent-only rate.
 
 Prints for each, after a warm-up (numba compilation or cache load excluded):
 
@@ -126,13 +127,15 @@ def main() -> None:
             )
             rates[label] = rate
     d, m = rates["descent-only"], rates["mission"]
+    # the speed issue's targets ("Monte Carlo at 1,000 full-model samples per second")
     print(
-        f"target : descent-only >= 300 samples/s on 2 cores -> {'met' if d >= 300 else 'NOT met'}"
+        f"target : descent-only >= 1000 samples/s on 2 cores -> {'met' if d >= 1000 else 'NOT met'}"
     )
     print(
-        f"target : missions at >= half the descent-only rate: {m:.0f} / {d:.0f} = {m / d:.2f} "
-        f"-> {'met' if m >= 0.5 * d else 'NOT met'}"
+        f"target : level-flight missions at >= 0.6 x the descent-only rate: {m:.0f} / {d:.0f} "
+        f"= {m / d:.2f} -> {'met' if m >= 0.6 * d else 'NOT met'}"
     )
+    print("(whole process, start-up included: time airdropsim montecarlo --samples 4000)")
 
 
 if __name__ == "__main__":
