@@ -33,7 +33,7 @@ from airdropsim.models import layout as L
 from airdropsim.models import rigid
 from airdropsim.models import work as W
 from airdropsim.models.layout import PK_R, PK_V
-from airdropsim.physics.environment import air_density, wind_velocity_into
+from airdropsim.physics.environment import air_density, air_relative_velocity_into
 from airdropsim.physics.inflation import pack_acceleration
 from airdropsim.physics.rotation import quat_to_dcm
 
@@ -60,9 +60,8 @@ def rhs(t, y, p, env, dydt, work):
     wind = vecs[0:3]
     v_rel = vecs[3:6]
     acc = vecs[6:9]
-    wind_velocity_into(env, t, h, wind)
+    air_relative_velocity_into(env, t, h, y[PK_V : PK_V + 3], wind, v_rel)
     for k in range(3):
-        v_rel[k] = y[PK_V + k] - wind[k]
         dydt[PK_R + k] = y[PK_V + k]
     pack_acceleration(v_rel, rho, p[L.P_PACK_CDS], p[L.P_M_CHUTE], p[L.P_GRAVITY], acc)
     for k in range(3):

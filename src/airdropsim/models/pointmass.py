@@ -22,8 +22,8 @@ from airdropsim.models.uav_state import UavState
 from airdropsim.physics.environment import (
     Environment,
     air_density,
+    air_relative_velocity_into,
     wind_acceleration_into,
-    wind_velocity_into,
 )
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.scenario.schema import Scenario
@@ -51,9 +51,7 @@ def rhs(t, y, p, env, dydt, work):
     wind = vecs[0:3]
     v_rel = vecs[3:6]
     f = vecs[6:9]
-    wind_velocity_into(env, t, h, wind)
-    for i in range(3):
-        v_rel[i] = v[i] - wind[i]
+    air_relative_velocity_into(env, t, h, v, wind, v_rel)
     speed = math.sqrt(v_rel[0] ** 2 + v_rel[1] ** 2 + v_rel[2] ** 2)
     m = p[L.P_M_TOTAL]
     # reduced-order inflation: canopy drag area f S0, apparent mass f^1.5 m_a

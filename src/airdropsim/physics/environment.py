@@ -48,6 +48,7 @@ __all__ = [
     "Environment",
     "EnvironmentBatch",
     "air_density",
+    "air_relative_velocity_into",
     "calm_environment",
     "next_wind_knot",
     "sample_environment",
@@ -159,6 +160,15 @@ def wind_velocity_into(env, t, height_agl, out):
         out[0] += px
         out[1] += py
         out[2] += pz
+
+
+@numba.njit(cache=True, nogil=True)
+def air_relative_velocity_into(env, t, height_agl, v, wind, v_rel):
+    """Velocity ``v`` (3,) relative to the air at ``height_agl`` (m) into ``v_rel``, and
+    the wind there (:func:`wind_velocity_into`) into ``wind``; ground axes, m/s."""
+    wind_velocity_into(env, t, height_agl, wind)
+    for k in range(3):
+        v_rel[k] = v[k] - wind[k]
 
 
 @numba.njit(cache=True, nogil=True)
