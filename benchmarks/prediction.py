@@ -11,7 +11,8 @@ replay of whole flights, up to 54 s each, does not fit a benchmark run on a shar
 2-core machine).  Flights whose draw is invalid or that
 never release are skipped and counted.  Prints
 
-* the update latency (median, 99th percentile), the samples per update (median, range)
+* the update latency (median, 99th percentile), the cost of an estimate observed
+  without a prediction (the ensemble filter's step), the samples per update (median, range)
   and the fraction of updates that met the deadline, with the load average;
 * at the update one second before each true release: the fraction of flights whose
   median predicted release time is within 0.3 s of the truth, the fraction whose 90 %
@@ -47,7 +48,7 @@ def main() -> None:
     args = ap.parse_args()
     base = reference_scenario(["wind.turbulence=moderate"])
     settings = PredictorSettings(seed=1, model=args.model, deadline=args.deadline_ms / 1000)
-    latency, samples, late = [], [], []
+    latency, samples, late, observe = [], [], [], []
     within, covered, inside, content, skipped = [], [], [], [], 0
     load0 = os.getloadavg()
     start, cpu0 = time.perf_counter(), time.process_time()
@@ -64,7 +65,9 @@ def main() -> None:
         at = None
         for i in range(stop):
             if i < min(first, check):
+                t0 = time.perf_counter()
                 pred.observe(tel[i])
+                observe.append(time.perf_counter() - t0)
                 continue
             p = pred.update(tel[i])
             latency.append(p.latency)
@@ -93,6 +96,11 @@ def main() -> None:
     load1 = os.getloadavg()[0]
     print(f"load average before {load0[0]:.2f}, after {load1:.2f} ({os.cpu_count()} cores)")
     print(f"update latency: median {np.median(lat):.0f} ms, p99 {np.percentile(lat, 99):.0f} ms")
+    if observe and pred.filter is not None:
+        obs = np.array(observe[1:] if len(observe) > 1 else observe) * 1000
+        print(f"an estimate observed without a prediction (the ensemble filter's step, "
+              f"{pred.filter.size} members): median {np.median(obs):.1f} ms, "
+              f"p99 {np.percentile(obs, 99):.1f} ms")  # fmt: skip
     print(f"samples per update: median {int(np.median(samples))}, {min(samples)}..{max(samples)}")
     print(f"deadline {args.deadline_ms:g} ms met: {1 - np.mean(late):.1%} of updates")
     at_floor = np.mean(np.array(samples) <= settings.min_samples)

@@ -13,10 +13,19 @@ know:
   UAV and the canopy, the swivel, the canopy's modes);
 * ``params``: every sample has the flight's own parameters (its drawn scenario);
 * ``air``: every sample flies the flight's own air (steady wind and turbulence table)
-  and keeps it (no wind update from the history).
+  and keeps it (no wind update from the history);
+* ``air now``: every sample's own air, corrected to the flight's air at the UAV at the
+  estimate as a gust of its own process (``predict/gust.py``, ``AirCorrection``): the
+  air of now known, its future drawn given it.
 
-The first row is the predictor with the gust conditioning (``predict/gust.py``), every
-other row is without it (the default).
+These rows run the predictor without its ensemble filter (``assimilate=False``: the
+samples start from the estimate); the row ``filter`` is the default predictor, which
+estimates the canopy and the air from the history.  The row ``state+params+air now`` is
+the predictability limit of the check: everything about the flight known up to the
+estimate, only the gusts to come unknown.
+
+The row ``conditioned gusts`` is the predictor without the filter but with the gust
+conditioning on the window-mean wind (``predict/gust.py``); the other rows are without it.
 
 Prints, for each variant, the median absolute error of the median release time, the
 fraction of flights within 0.3 s, the fraction whose interval contains the truth, and
@@ -37,14 +46,17 @@ from dataclasses import replace
 import numpy as np
 
 from airdropsim.models.params import pack_params
+from airdropsim.physics.environment import sample_environment, wind_velocity
 from airdropsim.predict import Predictor, PredictorSettings
 from airdropsim.predict.calibration import check_at, truth_flight
-from airdropsim.predict.gust import gust_model
+from airdropsim.predict.gust import AirCorrection, gust_model, gust_time_constants
 from airdropsim.predict.pool import SamplePool
 from airdropsim.predict.start import SampleStarts
 from airdropsim.scenario.load import reference_scenario
 
 VARIANTS = (
+    ("filter",),
+    ("state", "params", "air now"),
     ("conditioned gusts",),
     (),
     ("noise",),
@@ -73,18 +85,29 @@ class KnowingPredictor(Predictor):
         if "air" in known:
             self.pool = replace(self.pool, envs=flight.envs.take(np.zeros(n, dtype=int)))
         self.state_dt = 0.0
+        self.tau = gust_time_constants(scenario)
 
     def wind(self):
         return (None, None, None) if "air" in self.known else super().wind()
 
     def starts(self, est, members, normals, wind) -> SampleStarts:
         s = super().starts(est, members, normals, wind)
-        if "state" not in self.known:
-            return s
-        t, y = self.flight.states
-        j = int(np.argmin(np.abs(t - est.t)))
-        self.state_dt = max(self.state_dt, abs(float(t[j]) - est.t))
-        return SampleStarts(np.repeat(y[j][None, :], len(members), axis=0), s.envs, s.wind)
+        y = s.y
+        if "state" in self.known:
+            t, rows = self.flight.states
+            j = int(np.argmin(np.abs(t - est.t)))
+            self.state_dt = max(self.state_dt, abs(float(t[j]) - est.t))
+            y = np.repeat(rows[j][None, :], len(members), axis=0)
+        if "air now" in self.known:
+            envs = s.envs
+            truth = wind_velocity(sample_environment(self.flight.envs, 0), est.t, y[0, 1])
+            own = np.array([wind_velocity(sample_environment(envs, k), est.t, y[k, 1])
+                            for k in range(len(members))])  # fmt: skip
+            corr = AirCorrection(envs, self.tau)
+            corr.t = est.t
+            corr.add(est.t, truth[None, :] - own)
+            corr.write(envs, np.arange(len(members)), est.t, np.inf)
+        return SampleStarts(y, s.envs, s.wind)
 
 
 def main() -> None:
@@ -110,9 +133,9 @@ def main() -> None:
             noisefree = "noise" in v
             settings = PredictorSettings(
                 **fixed, **(exact if noisefree else {}),
-                condition_gusts="conditioned gusts" in v,
+                condition_gusts="conditioned gusts" in v, assimilate="filter" in v,
             )  # fmt: skip
-            pred = KnowingPredictor(base, settings, f, v)
+            pred = KnowingPredictor(base, settings, f, () if "filter" in v else v)
             c = check_at(pred, replace(f, telemetry=f.exact) if noisefree else f, args.lead)
             if c is None:
                 continue

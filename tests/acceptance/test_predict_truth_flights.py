@@ -3,19 +3,21 @@
 Truth flights 0.. of the reference scenario's dispersion in moderate Dryden turbulence
 (campaign seed 1000), each turned into 10 Hz telemetry with the documented noise, are
 replayed up to one second before their true release; the predictor (multibody, 32
-samples fixed, seed 1) predicts there from the history.  The full 10 Hz replay of 50
-flights is ``benchmarks/prediction.py``; its figures are in docs/prediction.md.
+samples fixed, seed 1, its ensemble filter on: ``predict/assimilate.py``) predicts there
+from the history.  The full 10 Hz replay of 50 flights is ``benchmarks/prediction.py``;
+its figures are in docs/prediction.md.
 
-Measured (seeds as here, 16 flights scored): the true end point inside the
-(predictive) 2-sigma ellipse in 15 of 16, the interval containing the true release in
-15 of 16.  With a fixed count and fixed seeds the figures are deterministic; the
-bounds leave two flights of margin (80 %, 13 of 16) for what can legitimately move a
-borderline flight, floating point on another platform or a change of the integrator's
-steps: one end point lies at 2.75 sigma, and several true releases lie within 0.1 s of
-an interval's end.  The 80 % is also the issue's lower target for the interval (its
-ellipse target, 85 %, would leave one flight).  The issue's third target, the median
-within 0.3 s of the truth in 90 % of flights, is not met (3 of 16; docs/prediction.md,
-the error budget) and is not asserted.
+Measured (seeds as here, 16 flights scored): the median within 0.3 s of the true
+release in 9 of 16 (3 of 16 before the filter), the interval containing the true
+release in 16 of 16, the true end point inside the (predictive) 2-sigma ellipse in 14
+of 16.  With a fixed count and fixed seeds the figures are deterministic; each bound
+leaves two flights of margin for what can legitimately move a borderline flight,
+floating point on another platform or a change of the integrator's steps (one end point
+lies at 2.97 sigma, several true releases within 0.1 s of an interval's end or of the
+0.3 s band).  The release-time bound, 7 of 16, is under the issue's 90 % (not met:
+docs/prediction.md shows that the future gust alone keeps a predictor that knows the
+flight's state, parameters and air of now within 0.3 s in about 60 % of flights), but
+well above what the predictor scores without the filter.
 """
 
 from __future__ import annotations
@@ -56,11 +58,16 @@ def checks():
 
 def test_end_point_lies_in_its_two_sigma_ellipse(checks):
     inside = np.mean([c.end_distance <= 2.0 for c in checks])
-    assert inside >= 0.8  # measured 15 / 16; two flights of margin (module docstring)
+    assert inside >= 0.75  # measured 14 / 16; two flights of margin (module docstring)
 
 
 def test_release_interval_covers_the_truth_without_being_vague(checks):
     covered = np.mean([c.covered for c in checks])
-    assert covered >= 0.8  # measured 15 / 16; the issue's lower target (module docstring)
+    assert covered >= 0.8  # measured 16 / 16; the issue's lower target (module docstring)
     # the interval of 32 samples is their range: it claims 31 / 33 = 94 % (Wilks)
     assert all(c.prediction.release_t_content >= 0.9 for c in checks)
+
+
+def test_release_time_median_is_near_the_truth_in_most_flights(checks):
+    within = np.mean([c.within for c in checks])
+    assert within >= 7 / 16  # measured 9 / 16; without the filter 3 / 16 (module docstring)

@@ -45,7 +45,14 @@ from airdropsim.physics.environment import EnvironmentBatch
 from airdropsim.physics.turbulence_table import table_value
 from airdropsim.physics.wind import W_FROM_HEADING, W_SPEED, W_TURB_ON
 
-__all__ = ["GustModel", "condition_gusts", "gust_model", "window_variance"]
+__all__ = [
+    "AirCorrection",
+    "GustModel",
+    "condition_gusts",
+    "gust_model",
+    "gust_time_constants",
+    "window_variance",
+]
 
 
 @dataclass(frozen=True)
@@ -159,3 +166,98 @@ def condition_gusts(
         air[j, [0, 2]] = steady[j, [0, 2]] + g_now
         air[j, 1] += np.asarray(table_value(t0, envs.turb_t0[j], envs.turb_dt[j], table))[1]
     return air
+
+
+def gust_time_constants(scenario) -> np.ndarray | None:
+    """The Dryden time constants ``(tau_u, tau_v, tau_w) = L / V`` of ``scenario``'s
+    turbulence, s; None when it has none."""
+    d = turbulence_settings(scenario)
+    if "sigma_u" not in d:
+        return None
+    v = float(d["airspeed"])
+    return np.array([float(d["length_u"]), float(d["length_v"]), float(d["length_w"])]) / v
+
+
+class AirCorrection:
+    """Corrections of ``n`` samples' air, each a gust of the sample's own process.
+
+    A correction ``delta`` (ground axes, m/s) of the air at ``t_a`` is, for a stationary
+    Gaussian gust given its value there, the sample's own draw plus
+    ``Sigma(s) Sigma(0)^-1 delta`` at the lag ``s`` (Hoffman & Ribak 1991, an exact
+    measurement): per gust axis ``rho(s) delta``, ``u`` along the sample's steady wind
+    (ground ``x`` without one) with ``exp(-s / tau_u)``, the lateral ``v`` and the
+    vertical ``w`` with ``(1 - s / (2 tau)) exp(-s / tau)`` (MIL-F-8785C).  Corrections add
+    up; for lags ``s >= 0`` after the last one their sum is kept in two accumulators per
+    axis, ``A = sum delta_a e^(-(t - t_a)/tau)`` and ``B = sum delta_a (t - t_a)
+    e^(-(t - t_a)/tau)``, so that adding one costs nothing and writing the air of a time
+    window (:meth:`write`) costs only its table rows.  Without turbulence (``tau`` None)
+    a correction is constant in time (a steady-wind error).
+
+    Parameters
+    ----------
+    envs : EnvironmentBatch
+        The samples' air: their own tables are kept as the base; their steady winds set
+        the ``u`` axes.
+    tau : ndarray (3,) or None
+        The Dryden time constants ``(tau_u, tau_v, tau_w)``, s.
+    """
+
+    def __init__(self, envs: EnvironmentBatch, tau: np.ndarray | None) -> None:
+        n = envs.wind.shape[0]
+        self.base = envs.turbulence.copy()
+        self.tau = np.full(3, np.inf) if tau is None else np.asarray(tau, dtype=float)
+        toward = np.where(
+            envs.wind[:, W_SPEED] > 0, np.radians(envs.wind[:, W_FROM_HEADING] + 180.0), 0.0
+        )
+        self.cos, self.sin = np.cos(toward), np.sin(toward)
+        self.t = 0.0
+        self.a = np.zeros((n, 3))  # u, v, w
+        self.b = np.zeros((n, 3))
+
+    def add(self, t: float, delta: np.ndarray) -> None:
+        """Add the corrections ``delta`` (n, 3: ground axes) of the air at ``t`` (s, not
+        before the last correction)."""
+        self._decay(t)
+        d = np.asarray(delta, dtype=float)
+        self.a[:, 0] += self.cos * d[:, 0] + self.sin * d[:, 2]
+        self.a[:, 1] += -self.sin * d[:, 0] + self.cos * d[:, 2]
+        self.a[:, 2] += d[:, 1]
+
+    def _decay(self, t: float) -> None:
+        lag = t - self.t
+        if lag <= 0.0:
+            return
+        f = np.exp(-lag / self.tau)
+        self.b = (self.b + lag * self.a) * f
+        self.a = self.a * f
+        self.t = t
+
+    def write(self, envs: EnvironmentBatch, index: np.ndarray, t_from: float, t_to: float) -> None:
+        """Write the corrected air of samples ``index`` over ``[t_from, t_to]`` (s, from
+        the last correction on) into the tables of ``envs`` (their rows, in order), with
+        the spline's neighbour rows around it."""
+        envs.wind[:, W_TURB_ON] = 1.0
+        for i, j in enumerate(np.asarray(index)):
+            rows = int(envs.turb_rows[i])
+            dt = float(envs.turb_dt[i]) if rows > 1 else 1.0
+            k0 = max(int(np.floor((t_from - envs.turb_t0[i]) / dt)) - 2, 0)
+            k1 = (
+                min(int(np.ceil((t_to - envs.turb_t0[i]) / dt)) + 3, rows)
+                if np.isfinite(t_to)
+                else rows
+            )
+            k0 = min(k0, k1 - 1)
+            lag = envs.turb_t0[i] + dt * np.arange(k0, k1) - self.t
+            e = np.exp(-lag[:, None] / self.tau[None, :])
+            a, b = self.a[j], self.b[j]
+            # per gust axis: u the first-order form, v and w the second-order one
+            g = e * a[None, :]
+            g[:, 1:] -= (
+                e[:, 1:] * (b[None, 1:] + lag[:, None] * a[None, 1:]) / (2.0 * self.tau[None, 1:])
+            )
+            c, s = self.cos[j], self.sin[j]
+            table = envs.turbulence[i, k0:k1]
+            table[:] = self.base[j, k0:k1]
+            table[:, 0] += c * g[:, 0] - s * g[:, 1]
+            table[:, 2] += s * g[:, 0] + c * g[:, 1]
+            table[:, 1] += g[:, 2]

@@ -120,9 +120,11 @@ class Prediction:
     end_n : int
         The end points it is made of (the ellipses widen for few, module docstring).
     wind_x, wind_z : float
-        Mean steady wind the samples flew in, m/s; ``wind_source`` ``"estimate"`` (both
-        axes of the settled history), ``"estimate x"`` or ``"estimate z"`` (one settled
-        axis) or ``"prior"`` (the scenario's wind and dispersion).
+        Mean horizontal wind the samples started in, m/s; ``wind_source`` ``"ensemble"``
+        (the ensemble filter's air at the UAV now, gust included: the default),
+        ``"estimate"`` (the steady wind updated with both axes of the settled history),
+        ``"estimate x"`` or ``"estimate z"`` (one settled axis) or ``"prior"`` (the
+        scenario's wind and dispersion).
     recommendation, reason : str
         ``cut``, ``wait`` or ``abort``, and why.
     latency, deadline : float

@@ -49,6 +49,7 @@ from airdropsim.integrate.runner import run_plan
 from airdropsim.models.air import turbulence_settings
 from airdropsim.models.registry import MODELS, get_model
 from airdropsim.physics.wind import W_FROM_HEADING, W_SPEED
+from airdropsim.predict.assimilate import EnsembleFilter
 from airdropsim.predict.gust import gust_model
 from airdropsim.predict.pool import draw_pool
 from airdropsim.predict.prediction import Prediction, summarise
@@ -127,6 +128,14 @@ class Predictor:
         #: samples per batch after the floor: one per engine thread unless set
         self.batch = st.batch or (numba.get_num_threads() if st.threads is None else st.threads)
         self._reserve = FIRST_RESERVE
+        staged = bool(scenario.parachute.stages)
+        #: the ensemble filter of the stream (``predict/assimilate.py``), or None
+        self.filter = (
+            EnsembleFilter(self, min(st.ensemble_size, self.pool.size))
+            if st.assimilate and not staged else None
+        )  # fmt: skip
+        #: the pool members an update may fly: the ensemble's, or the whole pool
+        self.capacity = self.pool.size if self.filter is None else self.filter.size
 
     # ------------------------------------------------------------------ the wind
     def wind(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
@@ -168,6 +177,8 @@ class Predictor:
             )
         self._t.append(est.t)
         self._v.append(np.asarray(est.velocity, dtype=float))
+        if self.filter is not None:
+            self.filter.step(est)
 
     def update(self, est: Estimate) -> Prediction:
         """The prediction from the estimate ``est`` (and the history before it).
@@ -183,16 +194,17 @@ class Predictor:
         u = self.updates
         self.updates += 1
         rng = np.random.default_rng([st.seed, u])
-        order = rng.permutation(self.pool.size)
-        normals = rng.standard_normal((self.pool.size, N_NORMALS))
+        order = rng.permutation(self.capacity)
+        normals = rng.standard_normal((self.capacity, N_NORMALS))
         wind = self.wind()
         flown: list[_Flown] = []
         n, floor_wall, worst = 0, 0.0, 0.0
-        while n < st.max_samples:
+        most = min(st.max_samples, self.capacity)
+        while n < most:
             # the floor is one call; then batches of one sample per thread while the
             # next batch, costed as the slowest batch of this update so far (before the
             # first, the floor's call per sample), with a margin, fits in what is left
-            m = st.min_samples if n == 0 else min(self.batch, st.max_samples - n)
+            m = min(st.min_samples, most) if n == 0 else min(self.batch, most - n)
             cost = BATCH_MARGIN * (worst or floor_wall * m / st.min_samples)
             if n and time.perf_counter() - start + cost + self._reserve > st.deadline:
                 break
@@ -217,7 +229,7 @@ class Predictor:
             height=float(est.position[1]),
             wind_x=float(mean_wind[0]),
             wind_z=float(mean_wind[2]),
-            wind_source=_source(wind[2]),
+            wind_source="ensemble" if self.filter is not None else _source(wind[2]),
             latency=latency,
             deadline=st.deadline,
             late=latency > st.deadline,
@@ -251,7 +263,10 @@ class Predictor:
     def starts(self, est: Estimate, members: np.ndarray, normals: np.ndarray, wind) -> SampleStarts:
         """The start of the pool ``members`` from ``est`` (``predict/start.py``); ``wind``
         is :meth:`wind`'s answer.  A subclass may replace it (the error budget of
-        ``benchmarks/prediction_budget.py`` starts some samples from the truth)."""
+        ``benchmarks/prediction_budget.py`` starts some samples from the truth).  With
+        the ensemble filter: the members' analysed states and air."""
+        if self.filter is not None:
+            return self.filter.starts(members)
         return draw_starts(
             est, self.spec, self.pool.params[members], self.pool.envs.take(members), normals,
             self.settings, wind[0], wind[1], self.prior_wind_cov, self.gust_sigma,

@@ -63,6 +63,20 @@ class PredictorSettings:
         gust persists: ``predict/gust.py``); False (the default): each sample keeps its
         own draw.  Off because in short descents the window is not settled in time and
         its lagging mean made the predictions worse (docs/prediction.md, error budget).
+    assimilate : bool
+        Fly the sample pool along the stream as an ensemble and estimate the canopy's
+        state and the air from the history through the model (``predict/assimilate.py``;
+        the default); False: each update starts its samples from the estimate with the
+        canopy taut along the riser and the window-mean wind (``predict/start.py``).
+        Scenarios with staged canopies always use the latter.
+    ensemble_size : int
+        Members of the ensemble filter (the first of the sample pool); an update flies
+        at most this many samples when the filter is on.  Every member is flown along
+        the stream at each estimate, so the filter's cost per estimate grows with it.
+    correlated_sigma_factor : float
+        The filter's attitude and rate sigmas are the estimate's times this factor: their
+        errors are correlated in time (Gauss-Markov attitude, a constant gyro bias), while
+        the filter takes each estimate's error as new.
     horizon : float
         The release watch ends this long after the estimate at the latest, s (a later
         release is reported as beyond the horizon).
@@ -88,6 +102,9 @@ class PredictorSettings:
     min_wind_window: float = 1.0
     horizon: float = 10.0
     condition_gusts: bool = False
+    assimilate: bool = True
+    ensemble_size: int = 64
+    correlated_sigma_factor: float = 3.0
     settled_drift: float = 1.0
     air_sigma: float = 1.0
     position_sigma: tuple[float, float, float] = (2.1, 3.5, 2.1)
@@ -126,6 +143,11 @@ class PredictorSettings:
         w = self.min_wind_window
         if not (math.isfinite(w) and 0 < w <= self.wind_window):
             raise bad("min_wind_window", "must be in (0, wind_window]", self.min_wind_window)
+        if not isinstance(self.ensemble_size, int) or self.ensemble_size < MIN_SAMPLES:
+            raise bad("ensemble_size", f"must be an integer >= {MIN_SAMPLES}", self.ensemble_size)
+        f = self.correlated_sigma_factor
+        if not (math.isfinite(f) and f >= 1.0):
+            raise bad("correlated_sigma_factor", "must be a finite number >= 1", f)
         if not (math.isfinite(self.horizon) and self.horizon > 0):
             raise bad("horizon", "must be a positive number of seconds", self.horizon)
         for name in ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma"):

@@ -1,0 +1,248 @@
+"""The descent's unmeasured state and air, estimated from the stream by an ensemble filter.
+
+A flight controller measures the UAV; it does not measure the canopy or the air.  The
+predictor's sample pool is flown along with the stream as an ensemble (Evensen 1994):
+member ``k`` is pool member ``k`` (its parameters, its own turbulence), started at the
+first estimate as a prediction's samples start (``predict/start.py``: the measured UAV
+with its errors, the canopy taut along the riser), then, at each later estimate,
+
+1. **propagated** on the compiled engine from the previous estimate's time to this one
+   (the descent model alone, no release watch);
+2. **analysed** with the estimate: the UAV's ground velocity, attitude and body rates
+   (what the model's ``uav_state`` reads; only the velocity for a model without an
+   attitude) update every component of every member's state and its air at the UAV
+   (ground axes) by the ensemble Kalman filter with perturbed observations,
+   ``z_k += K (y + e_k - h(z_k))``, ``K = C_zh (C_hh + R)^-1`` from the ensemble's own
+   anomalies.  A gain entry whose ensemble correlation is within sampling noise
+   (``|r| < 2 / sqrt(n - 1)``) is dropped (a localisation by significance): with tens of
+   members a spurious correlation would otherwise drive the unobservable parts, the
+   canopy's spin about its own axis for one.  The attitude enters as the small rotation
+   from the measured attitude to the member's (ground axes).  Quaternion blocks are
+   renormalised after the update.  ``R`` is the estimate's stated variances; those of the
+   attitude and the rates are multiplied by ``correlated_sigma_factor**2`` because their
+   errors are correlated in time (Gauss-Markov attitude, a constant gyro bias) while the
+   filter takes each estimate's error as new.
+3. The member's **air** correction is a gust of its own process (``predict/gust.py``,
+   ``AirCorrection``): it persists over the Dryden time constant and relaxes after it.
+   It is written into the member's turbulence table for the window each propagation
+   flies, and for the whole future when a prediction starts from the member.
+
+An estimate the ensemble cannot explain (its mean innovation beyond
+:data:`RESTART_SIGMAS` of the predicted spread on an observable: a model that does not
+match the flight, a missed event) restarts the ensemble from it, as at the first
+estimate, instead of an update that would throw the members off; ``restarts`` counts
+them.
+
+The position is not updated: the GNSS position error is correlated over a minute
+(``telemetry/noise.py``), and nothing else measures it; each member keeps its position
+drawn at the start, moved by its own velocity.
+
+A prediction then flies members from their analysed states and air: the canopy's state
+and the gust of now come from the history through the model, not from a rule of thumb.
+Measured on truth flights in moderate turbulence (docs/prediction.md): the ensemble's
+air at the UAV agrees with the truth's within a few tenths of a m/s per axis after two
+seconds of history.
+
+Reproducible: the observation errors of analysis ``i`` are drawn from the seed
+``(seed, 2, i)``; the stream and the seed fix every member.
+
+References
+----------
+Evensen, G., "Sequential data assimilation with a nonlinear quasi-geostrophic model
+using Monte Carlo methods to forecast error statistics", *J. Geophys. Res.* 99(C5),
+10143-10162, 1994.
+Burgers, G., van Leeuwen, P. J. and Evensen, G., "Analysis scheme in the ensemble
+Kalman filter", *Mon. Weather Rev.* 126, 1719-1724, 1998 (perturbed observations).
+Hamill, T. M., Whitaker, J. S. and Snyder, C., "Distance-dependent filtering of
+background error covariance estimates in an ensemble Kalman filter", *Mon. Weather Rev.*
+129, 2776-2790, 2001 (spurious correlations of small ensembles).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from airdropsim.integrate.plan import DESCENT, Phase, Plan, Until
+from airdropsim.integrate.runner import run_plan
+from airdropsim.physics.environment import sample_environment, wind_velocity
+from airdropsim.predict.gust import AirCorrection, gust_time_constants
+from airdropsim.predict.start import N_NORMALS, SampleStarts, draw_starts
+from airdropsim.telemetry.estimate import Estimate
+
+__all__ = ["EnsembleFilter"]
+
+#: Seed stream of the analyses' observation errors (the updates use ``(seed, u)``).
+SEED_STREAM = 2
+#: An estimate whose mean innovation exceeds this many sigmas of its predicted spread
+#: (ensemble plus measurement) on any observable restarts the ensemble from it.
+RESTART_SIGMAS = 8.0
+
+
+class EnsembleFilter:
+    """The sample pool flown along the stream and analysed at each estimate.
+
+    Parameters
+    ----------
+    predictor : Predictor
+        Its pool (members ``0 .. size - 1``), descent model, engine, settings and plan's
+        air duration are used.
+    size : int
+        Number of members.
+    """
+
+    def __init__(self, predictor, size: int) -> None:
+        self.pred = predictor
+        self.size = int(size)
+        self.members = np.arange(self.size)
+        self.params = predictor.pool.params[: self.size]
+        self.scenarios = predictor.pool.scenarios[: self.size]
+        self.spec = predictor.spec
+        self.t: float | None = None
+        self.y: np.ndarray | None = None
+        self.envs = None
+        self.analyses = 0
+        self.restarts = 0
+        #: the largest |mean innovation| / predicted sigma of the last analysis
+        self.innovation_sigmas = 0.0
+        self.correction: AirCorrection | None = None
+        self.tau = gust_time_constants(predictor.scenario)
+        r0 = self.spec.state.blocks[_position_block(self.spec)][0]
+        self._position = slice(r0, r0 + 3)
+        self._quats = [
+            (start, start + length)
+            for name, (start, length) in self.spec.state.blocks.items()
+            if name.startswith("quat")
+        ]
+
+    # ------------------------------------------------------------------ the stream
+    def step(self, est: Estimate) -> None:
+        """Bring the ensemble to ``est``: start it, or propagate it and analyse."""
+        if self.y is None:
+            self._start(est)
+            return
+        self._propagate(est.t)
+        self._analyse(est)
+
+    def starts(self, members: np.ndarray) -> SampleStarts:
+        """The members' states and air from now on (copies), as a prediction's sample
+        starts."""
+        envs = self.envs.take(members)
+        self.correction.write(envs, members, self.t, math.inf)
+        return SampleStarts(self.y[members].copy(), envs, self.air()[members])
+
+    def air(self) -> np.ndarray:
+        """Each member's air at its UAV now, ground axes (n, 3), m/s."""
+        h = self.y[:, self.spec.state.blocks[_position_block(self.spec)][0] + 1]
+        return np.array(
+            [wind_velocity(sample_environment(self.envs, j), self.t, h[j]) for j in range(len(h))]
+        )
+
+    # ------------------------------------------------------------------ the parts
+    def _start(self, est: Estimate) -> None:
+        p = self.pred
+        rng = np.random.default_rng([p.settings.seed, SEED_STREAM, 0, self.restarts])
+        normals = rng.standard_normal((self.size, N_NORMALS))
+        s = draw_starts(
+            est, self.spec, self.params, p.pool.envs.take(self.members), normals, p.settings,
+            None, None, p.prior_wind_cov, p.gust_sigma,
+        )  # fmt: skip
+        self.y, self.envs, self.t = s.y, s.envs, est.t
+        self.correction = AirCorrection(self.envs, self.tau)
+        self.correction.t = est.t
+
+    def _propagate(self, t1: float) -> None:
+        p = self.pred
+        y0, t0, params, spec = self.y, self.t, self.params, self.spec
+        self.correction.write(self.envs, self.members, t0, t1)
+
+        def start(run) -> None:
+            run.switch(spec)
+            run.p[:] = params
+            run.y[:] = y0
+            run.t[:] = t0
+            run.data["p"] = params.copy()
+            run.data["skip_front"] = True
+
+        def until(run, idx):
+            return np.full(len(idx), t1)
+
+        plan = Plan("assimilate", (Phase("descent", DESCENT, Until(until)),), start,
+                    lambda s: math.inf, p._plan.air_duration, "propagated")  # fmt: skip
+        with np.errstate(all="ignore"):
+            run = run_plan(plan, self.scenarios, spec.name, p._engine, envs=self.envs)
+        ok = run.alive & np.all(np.isfinite(run.y), axis=1)
+        # a member that failed (ground contact, a numerical failure) keeps its last state
+        self.y = np.where(ok[:, None], run.y, y0)
+        self.t = t1
+
+    def _observed(self, est: Estimate):
+        """Each member's observables ``h`` (n, k) and the measured values ``m`` (k,)
+        with their 1-sigma (k,): velocity, then attitude and rates when it rotates."""
+        st = self.pred.settings
+        uav = [self.spec.uav_state(self.y[j], self.params[j]) for j in range(self.size)]
+        v = np.array([u.v for u in uav])
+        sig_v = _sigma(est.velocity_sigma, st.velocity_sigma)
+        if not self.spec.rotates:
+            return v, est.velocity, sig_v
+        q = np.array([u.e for u in uav])
+        q /= np.linalg.norm(q, axis=1)[:, None]
+        dcm = Rotation.from_quat(np.column_stack([q[:, 1:], q[:, :1]])).as_matrix()
+        att = Rotation.from_matrix(dcm @ est.dcm.T).as_rotvec()  # measured -> member
+        w = np.array([u.w for u in uav])
+        f = st.correlated_sigma_factor
+        sig = np.concatenate([
+            sig_v, f * _sigma(est.attitude_sigma, st.attitude_sigma),
+            f * _sigma(est.rate_sigma, st.rate_sigma),
+        ])  # fmt: skip
+        return (
+            np.hstack([v, att, w]),
+            np.concatenate([est.velocity, np.zeros(3), est.body_rates]),
+            sig,
+        )
+
+    def _analyse(self, est: Estimate) -> None:
+        n = self.y.shape[0]
+        air = self.air()
+        z = np.hstack([self.y, air])
+        h, m, sig = self._observed(est)
+        za = z - z.mean(axis=0)
+        ha = h - h.mean(axis=0)
+        c_zh = za.T @ ha / (n - 1)
+        sd_z = np.sqrt(np.einsum("ij,ij->j", za, za) / (n - 1))
+        sd_h = np.sqrt(np.einsum("ij,ij->j", ha, ha) / (n - 1))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r = c_zh / np.outer(sd_z, sd_h)
+        c_zh = np.where(np.abs(np.nan_to_num(r)) >= 2.0 / math.sqrt(n - 1), c_zh, 0.0)
+        c_hh = ha.T @ ha / (n - 1)
+        spread = np.sqrt(np.diag(c_hh) + sig**2)
+        self.innovation_sigmas = float(np.max(np.abs(m - h.mean(axis=0)) / spread))
+        if self.innovation_sigmas > RESTART_SIGMAS:
+            # the members cannot explain the estimate (a model that does not match the
+            # flight, an event the stream missed): a linear update would throw them
+            # off, so the ensemble starts again from the estimate
+            self.restarts += 1
+            self._start(est)
+            return
+        gain = np.linalg.solve(c_hh + np.diag(sig**2), c_zh.T).T
+        gain[self._position, :] = 0.0  # the GNSS error is correlated over a minute
+        rng = np.random.default_rng([self.pred.settings.seed, SEED_STREAM, self.analyses + 1])
+        self.analyses += 1
+        innovation = m + rng.standard_normal((n, m.size)) * sig - h
+        z = z + innovation @ gain.T
+        y = z[:, : self.y.shape[1]]
+        for a, b in self._quats:
+            y[:, a:b] /= np.linalg.norm(y[:, a:b], axis=1)[:, None]
+        self.y = np.ascontiguousarray(y)
+        self.correction.add(self.t, z[:, -3:] - air)
+
+
+def _sigma(value, default) -> np.ndarray:
+    return np.asarray(default if value is None else value, dtype=float)
+
+
+def _position_block(spec) -> str:
+    """The state block holding the position whose height the air is read at."""
+    return next(name for name in spec.state.blocks if name.startswith("r_"))
