@@ -165,6 +165,7 @@ def wait_until_bound(port: int, proc, limit: float = 120.0) -> None:
 
 def test_cli_estimates_from_a_live_stream(logged, tmp_path):
     path, _ = logged
+    messages = tlog_messages(path)  # parsed before the command's 3 s of silence start
     port = free_port()
     cmd = [sys.executable, "-m", "airdropsim.cli.main", "estimates", "--mavlink"]
     args = [f"udpin:127.0.0.1:{port}", "--timeout", "3", "--set", "deployment.track_heading=70"]
@@ -175,7 +176,9 @@ def test_cli_estimates_from_a_live_stream(logged, tmp_path):
         text=True,
     )
     wait_until_bound(port, proc)  # the command has started and listens
-    sender = send(tlog_messages(path), port)
+    # at 5x real time: UDP drops what a receiver that is still starting up cannot take
+    # (at 20x, a loaded machine lost the log's end and the wind window came up short)
+    sender = send(messages, port, speedup=5.0)
     out, err = proc.communicate(timeout=120)
     sender.join(timeout=30)
     assert proc.returncode == 0, err

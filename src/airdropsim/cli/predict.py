@@ -83,6 +83,16 @@ def predict(
     threads: Annotated[
         int | None, typer.Option("--threads", metavar="N", help="compiled-engine threads")
     ] = None,
+    use_filter: Annotated[
+        bool,
+        typer.Option(
+            "--filter/--no-filter",
+            help="estimate the canopy and the air from the history with an ensemble filter",
+        ),
+    ] = True,
+    ensemble: Annotated[
+        int, typer.Option("--ensemble-size", metavar="N", help="ensemble filter members")
+    ] = 64,
     out: OutOpt = Path("airdropsim-predict"),
     set_: SetOpt = None,
 ) -> None:
@@ -107,6 +117,8 @@ def predict(
             max_samples=max_samples,
             floor_height=floor,
             threads=threads,
+            assimilate=use_filter,
+            ensemble_size=ensemble,
         )
     except PredictorSettingsError as err:
         raise InputError(f"--{str(err).replace('_', '-')}") from None

@@ -1,6 +1,11 @@
 """The live release predictor: one short Monte Carlo from each estimate, within a deadline.
 
-``Predictor(scenario, settings).update(estimate) -> Prediction``.  Each update
+``Predictor(scenario, settings).update(estimate) -> Prediction``.  By default the first
+``ensemble_size`` members of the sample pool fly along the stream as an ensemble filter
+(``predict/assimilate.py``): every estimate, predicted from or only observed, brings
+them to its time and updates their state, the canopy's included, and their air; an
+update's samples then start from those members, and steps 1 and 3 below are replaced
+by it (staged canopies, and ``assimilate=False``, keep them).  Each update
 
 1. adds the estimate to the history and estimates the wind from its last
    ``wind_window`` seconds (``telemetry.wind_estimate``); the estimate is used when it is
