@@ -85,7 +85,7 @@ class KnowingPredictor(Predictor):
         if "air" in known:
             self.pool = replace(self.pool, envs=flight.envs.take(np.zeros(n, dtype=int)))
         self.state_dt = 0.0
-        self.tau = gust_time_constants(scenario)
+        self.tau = gust_time_constants(self.pool.scenarios)
 
     def wind(self):
         return (None, None, None) if "air" in self.known else super().wind()
@@ -103,7 +103,7 @@ class KnowingPredictor(Predictor):
             truth = wind_velocity(sample_environment(self.flight.envs, 0), est.t, y[0, 1])
             own = np.array([wind_velocity(sample_environment(envs, k), est.t, y[k, 1])
                             for k in range(len(members))])  # fmt: skip
-            corr = AirCorrection(envs, self.tau)
+            corr = AirCorrection(envs, None if self.tau is None else self.tau[members])
             corr.t = est.t
             corr.add(est.t, truth[None, :] - own)
             corr.write(envs, np.arange(len(members)), est.t, np.inf)

@@ -8,15 +8,15 @@ from the history.  The full 10 Hz replay of 50 flights is ``benchmarks/predictio
 its figures are in docs/prediction.md.
 
 Measured (seeds as here, 16 flights scored): the median within 0.3 s of the true
-release in 9 of 16 (3 of 16 before the filter), the interval containing the true
-release in 16 of 16, the true end point inside the (predictive) 2-sigma ellipse in 14
+release in 8 of 16 (3 of 16 before the filter), the interval containing the true
+release in 16 of 16, the true end point inside the (predictive) 2-sigma ellipse in 15
 of 16.  With a fixed count and fixed seeds the figures are deterministic; each bound
 leaves two flights of margin for what can legitimately move a borderline flight,
 floating point on another platform or a change of the integrator's steps (one end point
-lies at 2.97 sigma, several true releases within 0.1 s of an interval's end or of the
-0.3 s band).  The release-time bound, 7 of 16, is under the issue's 90 % (not met:
+lies at 2.17 sigma, several true releases within 0.1 s of an interval's end or of the
+0.3 s band, one at 0.30 s).  The release-time bound, 6 of 16, is under the issue's 90 % (not met:
 docs/prediction.md shows that the future gust alone keeps a predictor that knows the
-flight's state, parameters and air of now within 0.3 s in about 60 % of flights), but
+flight's state, parameters and air of now within 0.3 s in 50-57 % of flights), but
 well above what the predictor scores without the filter.
 """
 
@@ -58,7 +58,7 @@ def checks():
 
 def test_end_point_lies_in_its_two_sigma_ellipse(checks):
     inside = np.mean([c.end_distance <= 2.0 for c in checks])
-    assert inside >= 0.75  # measured 14 / 16; two flights of margin (module docstring)
+    assert inside >= 0.8  # measured 15 / 16; two flights of margin (module docstring)
 
 
 def test_release_interval_covers_the_truth_without_being_vague(checks):
@@ -70,4 +70,4 @@ def test_release_interval_covers_the_truth_without_being_vague(checks):
 
 def test_release_time_median_is_near_the_truth_in_most_flights(checks):
     within = np.mean([c.within for c in checks])
-    assert within >= 7 / 16  # measured 9 / 16; without the filter 3 / 16 (module docstring)
+    assert within >= 6 / 16  # measured 8 / 16; without the filter 3 / 16 (module docstring)

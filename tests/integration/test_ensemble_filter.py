@@ -44,7 +44,7 @@ def test_the_filter_learns_the_air_at_the_uav_from_two_seconds_of_telemetry(inde
     truth = wind_velocity(sample_environment(flight.envs, 0), f.t, height)
     err = np.abs(air.mean(axis=0) - truth)
     assert np.all(err < 1.0), (err, truth)
-    assert np.all(air.std(axis=0) < 1.0)
+    assert np.all(air.std(axis=0) < 1.0) and np.all(air.std(axis=0) > 0.05)  # not collapsed
 
 
 def test_the_same_stream_and_seed_give_the_same_members_and_another_seed_others():

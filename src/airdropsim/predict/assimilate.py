@@ -13,14 +13,15 @@ with its errors, the canopy taut along the riser), then, at each later estimate,
    attitude) update every component of every member's state and its air at the UAV
    (ground axes) by the ensemble Kalman filter with perturbed observations,
    ``z_k += K (y + e_k - h(z_k))``, ``K = C_zh (C_hh + R)^-1`` from the ensemble's own
-   anomalies.  A gain entry whose ensemble correlation is within sampling noise
-   (``|r| < 2 / sqrt(n - 1)``) is dropped (a localisation by significance): with tens of
-   members a spurious correlation would otherwise drive the unobservable parts, the
-   canopy's spin about its own axis for one.  The attitude enters as the small rotation
-   from the measured attitude to the member's (ground axes).  Quaternion blocks are
-   renormalised after the update.  ``R`` is the estimate's stated variances; those of the
-   attitude and the rates are multiplied by ``correlated_sigma_factor**2`` because their
-   errors are correlated in time (Gauss-Markov attitude, a constant gyro bias) while the
+   anomalies.  A cross-covariance entry of ``C_zh`` whose ensemble correlation is
+   within sampling noise (``|r| < 2 / sqrt(n - 1)``) is dropped (a localisation by
+   significance): with tens of members a spurious correlation would otherwise drive
+   the unobservable parts, the canopy's spin about its own axis for one.  The attitude
+   enters as the small rotation from the measured attitude to the member's (ground
+   axes).  Quaternion blocks are renormalised after the update.  ``R`` is the estimate's
+   stated variances (at least :data:`SIGMA_FLOOR`); those of the attitude and the rates
+   are multiplied by ``correlated_sigma_factor**2`` because their errors are correlated
+   in time (Gauss-Markov attitude, a constant gyro bias) while the
    filter takes each estimate's error as new.
 3. The member's **air** correction is a gust of its own process (``predict/gust.py``,
    ``AirCorrection``): it persists over the Dryden time constant and relaxes after it.
@@ -43,8 +44,10 @@ Measured on truth flights in moderate turbulence (docs/prediction.md): the ensem
 air at the UAV agrees with the truth's within a few tenths of a m/s per axis after two
 seconds of history.
 
-Reproducible: the observation errors of analysis ``i`` are drawn from the seed
-``(seed, 2, i)``; the stream and the seed fix every member.
+Reproducible: the observation errors of analysis ``i`` (from 1) are drawn from the seed
+``(seed, 2, i)``, the start's errors from ``(seed, 2, 0, r + 1)`` after ``r`` restarts
+(a last word that is not zero: numpy pads a shorter seed with zeros, so ``(seed, 2, 0,
+0)`` would be update 2's ``(seed, 2)``); the stream and the seed fix every member.
 
 References
 ----------
@@ -68,8 +71,9 @@ from scipy.spatial.transform import Rotation
 from airdropsim.integrate.plan import DESCENT, Phase, Plan, Until
 from airdropsim.integrate.runner import run_plan
 from airdropsim.physics.environment import sample_environment, wind_velocity
+from airdropsim.physics.rotation import quat_to_dcm_many
 from airdropsim.predict.gust import AirCorrection, gust_time_constants
-from airdropsim.predict.start import N_NORMALS, SampleStarts, draw_starts
+from airdropsim.predict.start import N_NORMALS, SampleStarts, draw_starts, stated_sigma
 from airdropsim.telemetry.estimate import Estimate
 
 __all__ = ["EnsembleFilter"]
@@ -79,6 +83,8 @@ SEED_STREAM = 2
 #: An estimate whose mean innovation exceeds this many sigmas of its predicted spread
 #: (ensemble plus measurement) on any observable restarts the ensemble from it.
 RESTART_SIGMAS = 8.0
+#: The least measurement sigma the analysis uses (m/s, rad, rad/s).
+SIGMA_FLOOR = 1e-6
 
 
 class EnsembleFilter:
@@ -108,7 +114,7 @@ class EnsembleFilter:
         #: the largest |mean innovation| / predicted sigma of the last analysis
         self.innovation_sigmas = 0.0
         self.correction: AirCorrection | None = None
-        self.tau = gust_time_constants(predictor.scenario)
+        self.tau = gust_time_constants(self.scenarios)
         r0 = self.spec.state.blocks[_position_block(self.spec)][0]
         self._position = slice(r0, r0 + 3)
         self._quats = [
@@ -135,7 +141,7 @@ class EnsembleFilter:
 
     def air(self) -> np.ndarray:
         """Each member's air at its UAV now, ground axes (n, 3), m/s."""
-        h = self.y[:, self.spec.state.blocks[_position_block(self.spec)][0] + 1]
+        h = self.y[:, self._position.start + 1]
         return np.array(
             [wind_velocity(sample_environment(self.envs, j), self.t, h[j]) for j in range(len(h))]
         )
@@ -143,7 +149,7 @@ class EnsembleFilter:
     # ------------------------------------------------------------------ the parts
     def _start(self, est: Estimate) -> None:
         p = self.pred
-        rng = np.random.default_rng([p.settings.seed, SEED_STREAM, 0, self.restarts])
+        rng = np.random.default_rng([p.settings.seed, SEED_STREAM, 0, self.restarts + 1])
         normals = rng.standard_normal((self.size, N_NORMALS))
         s = draw_starts(
             est, self.spec, self.params, p.pool.envs.take(self.members), normals, p.settings,
@@ -170,9 +176,9 @@ class EnsembleFilter:
             return np.full(len(idx), t1)
 
         plan = Plan("assimilate", (Phase("descent", DESCENT, Until(until)),), start,
-                    lambda s: math.inf, p._plan.air_duration, "propagated")  # fmt: skip
+                    lambda s: math.inf, p.plan.air_duration, "propagated")  # fmt: skip
         with np.errstate(all="ignore"):
-            run = run_plan(plan, self.scenarios, spec.name, p._engine, envs=self.envs)
+            run = run_plan(plan, self.scenarios, spec.name, p.engine, envs=self.envs)
         ok = run.alive & np.all(np.isfinite(run.y), axis=1)
         # a member that failed (ground contact, a numerical failure) keeps its last state
         self.y = np.where(ok[:, None], run.y, y0)
@@ -184,18 +190,16 @@ class EnsembleFilter:
         st = self.pred.settings
         uav = [self.spec.uav_state(self.y[j], self.params[j]) for j in range(self.size)]
         v = np.array([u.v for u in uav])
-        sig_v = _sigma(est.velocity_sigma, st.velocity_sigma)
+        sig_v = stated_sigma(est.velocity_sigma, st.velocity_sigma)
         if not self.spec.rotates:
             return v, est.velocity, sig_v
-        q = np.array([u.e for u in uav])
-        q /= np.linalg.norm(q, axis=1)[:, None]
-        dcm = Rotation.from_quat(np.column_stack([q[:, 1:], q[:, :1]])).as_matrix()
+        dcm = quat_to_dcm_many(np.array([u.e for u in uav]))
         att = Rotation.from_matrix(dcm @ est.dcm.T).as_rotvec()  # measured -> member
         w = np.array([u.w for u in uav])
         f = st.correlated_sigma_factor
         sig = np.concatenate([
-            sig_v, f * _sigma(est.attitude_sigma, st.attitude_sigma),
-            f * _sigma(est.rate_sigma, st.rate_sigma),
+            sig_v, f * stated_sigma(est.attitude_sigma, st.attitude_sigma),
+            f * stated_sigma(est.rate_sigma, st.rate_sigma),
         ])  # fmt: skip
         return (
             np.hstack([v, att, w]),
@@ -208,6 +212,7 @@ class EnsembleFilter:
         air = self.air()
         z = np.hstack([self.y, air])
         h, m, sig = self._observed(est)
+        sig = np.maximum(sig, SIGMA_FLOOR)  # an exact source (sigma 0) keeps C_hh + R regular
         za = z - z.mean(axis=0)
         ha = h - h.mean(axis=0)
         c_zh = za.T @ ha / (n - 1)
@@ -237,10 +242,6 @@ class EnsembleFilter:
             y[:, a:b] /= np.linalg.norm(y[:, a:b], axis=1)[:, None]
         self.y = np.ascontiguousarray(y)
         self.correction.add(self.t, z[:, -3:] - air)
-
-
-def _sigma(value, default) -> np.ndarray:
-    return np.asarray(default if value is None else value, dtype=float)
 
 
 def _position_block(spec) -> str:

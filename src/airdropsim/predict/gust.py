@@ -168,14 +168,18 @@ def condition_gusts(
     return air
 
 
-def gust_time_constants(scenario) -> np.ndarray | None:
-    """The Dryden time constants ``(tau_u, tau_v, tau_w) = L / V`` of ``scenario``'s
-    turbulence, s; None when it has none."""
-    d = turbulence_settings(scenario)
-    if "sigma_u" not in d:
-        return None
-    v = float(d["airspeed"])
-    return np.array([float(d["length_u"]), float(d["length_v"]), float(d["length_w"])]) / v
+def gust_time_constants(scenarios) -> np.ndarray | None:
+    """The Dryden time constants ``(tau_u, tau_v, tau_w) = L / V`` (n, 3) of the
+    scenarios' turbulence, s (each sample's own descent speed ``V``); None when they
+    have none."""
+    rows = []
+    for s in scenarios:
+        d = turbulence_settings(s)
+        if "sigma_u" not in d:
+            return None
+        v = float(d["airspeed"])
+        rows.append([float(d[k]) / v for k in ("length_u", "length_v", "length_w")])
+    return np.array(rows, dtype=float)
 
 
 class AirCorrection:
@@ -198,14 +202,15 @@ class AirCorrection:
     envs : EnvironmentBatch
         The samples' air: their own tables are kept as the base; their steady winds set
         the ``u`` axes.
-    tau : ndarray (3,) or None
-        The Dryden time constants ``(tau_u, tau_v, tau_w)``, s.
+    tau : ndarray (n, 3) or None
+        Each sample's Dryden time constants ``(tau_u, tau_v, tau_w)``, s
+        (:func:`gust_time_constants`).
     """
 
     def __init__(self, envs: EnvironmentBatch, tau: np.ndarray | None) -> None:
         n = envs.wind.shape[0]
         self.base = envs.turbulence.copy()
-        self.tau = np.full(3, np.inf) if tau is None else np.asarray(tau, dtype=float)
+        self.tau = np.full((n, 3), np.inf) if tau is None else np.asarray(tau, dtype=float)
         toward = np.where(
             envs.wind[:, W_SPEED] > 0, np.radians(envs.wind[:, W_FROM_HEADING] + 180.0), 0.0
         )
@@ -247,13 +252,16 @@ class AirCorrection:
                 else rows
             )
             k0 = min(k0, k1 - 1)
-            lag = envs.turb_t0[i] + dt * np.arange(k0, k1) - self.t
-            e = np.exp(-lag[:, None] / self.tau[None, :])
+            # the rows before the last correction are the spline's neighbours only: they
+            # hold its value there
+            lag = np.maximum(envs.turb_t0[i] + dt * np.arange(k0, k1) - self.t, 0.0)
+            tau = self.tau[j]
+            e = np.exp(-lag[:, None] / tau[None, :])
             a, b = self.a[j], self.b[j]
             # per gust axis: u the first-order form, v and w the second-order one
             g = e * a[None, :]
             g[:, 1:] -= (
-                e[:, 1:] * (b[None, 1:] + lag[:, None] * a[None, 1:]) / (2.0 * self.tau[None, 1:])
+                e[:, 1:] * (b[None, 1:] + lag[:, None] * a[None, 1:]) / (2.0 * tau[None, 1:])
             )
             c, s = self.cos[j], self.sin[j]
             table = envs.turbulence[i, k0:k1]

@@ -29,7 +29,8 @@ by it (staged canopies, and ``assimilate=False``, keep them).  Each update
 4. summarises them (``predict/prediction.py``): every prediction states its count.
 
 Reproducible: update ``u``'s sample ``k`` (its pool member and its normal draws) depends
-only on ``(seed, u, k)``, never on how the samples were batched, so a stream gives the
+only on ``(seed, u, k)`` (and, with the filter, on the members the stream before it
+made), never on how the samples were batched, so a stream gives the
 same predictions whenever the sample counts are the same; with ``min_samples =
 max_samples`` the count is fixed and the predictions are the same on any machine.  An
 update that misses its deadline (the floor alone took longer) is still returned,
@@ -117,9 +118,13 @@ class Predictor:
             float(scenario.flight.pullup.min_height) if st.floor_height is None
             else float(st.floor_height)
         )  # fmt: skip
-        self._plan = plan_for(st.end_point)
-        self.pool = draw_pool(scenario, st.max_samples, st.seed, self._plan.air_duration(scenario))
-        self._engine = engine_for("batch", st.threads)
+        self.plan = plan_for(st.end_point)
+        staged = bool(scenario.parachute.stages)
+        filtered = st.assimilate and not staged
+        # with the filter the pool holds the whole ensemble, however few samples fly
+        size = max(st.max_samples, st.ensemble_size) if filtered else st.max_samples
+        self.pool = draw_pool(scenario, size, st.seed, self.plan.air_duration(scenario))
+        self.engine = engine_for("batch", st.threads)
         prior = steady_wind(
             self.pool.envs.wind[:, W_SPEED], self.pool.envs.wind[:, W_FROM_HEADING]
         )[:, [0, 2]]
@@ -133,12 +138,8 @@ class Predictor:
         #: samples per batch after the floor: one per engine thread unless set
         self.batch = st.batch or (numba.get_num_threads() if st.threads is None else st.threads)
         self._reserve = FIRST_RESERVE
-        staged = bool(scenario.parachute.stages)
         #: the ensemble filter of the stream (``predict/assimilate.py``), or None
-        self.filter = (
-            EnsembleFilter(self, min(st.ensemble_size, self.pool.size))
-            if st.assimilate and not staged else None
-        )  # fmt: skip
+        self.filter = EnsembleFilter(self, st.ensemble_size) if filtered else None
         #: the pool members an update may fly: the ensemble's, or the whole pool
         self.capacity = self.pool.size if self.filter is None else self.filter.size
 
@@ -255,10 +256,10 @@ class Predictor:
             run.data["skip_front"] = True  # the mission's front is over
 
         horizon = est.t + self.settings.horizon
-        plan = replace(self._plan, start=start_here, phases=_watch_until(self._plan, horizon))
+        plan = replace(self.plan, start=start_here, phases=_watch_until(self.plan, horizon))
         scenarios = [self.pool.scenarios[k] for k in members]
         with np.errstate(all="ignore"):
-            run = run_plan(plan, scenarios, self.spec.name, self._engine, envs=starts.envs)
+            run = run_plan(plan, scenarios, self.spec.name, self.engine, envs=starts.envs)
         censored = np.array(
             [run.category[j] == "no_release" and "ground_impact" not in run.events[j]
              for j in range(run.n)]

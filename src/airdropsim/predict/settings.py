@@ -12,6 +12,9 @@ __all__ = ["MIN_SAMPLES", "PredictorSettings", "PredictorSettingsError"]
 #: The least floor of the sample count: an end-point covariance of two dimensions needs
 #: more than two points for its predictive ellipse (``predict/prediction.py``).
 MIN_SAMPLES = 3
+#: Fewest ensemble-filter members: the localisation keeps a covariance only when its
+#: correlation passes 2 / sqrt(n - 1), which is 0.52 at 16 members and above 1 below 6.
+MIN_ENSEMBLE = 16
 
 
 class PredictorSettingsError(ValueError):
@@ -25,7 +28,8 @@ class PredictorSettings:
     Attributes
     ----------
     seed : int
-        Seed of every draw; update ``u``'s sample ``k`` depends only on ``(seed, u, k)``.
+        Seed of every draw; update ``u``'s sample ``k`` depends only on ``(seed, u, k)``
+        and, with the ensemble filter, on the stream before it.
     model : str
         Descent model of the samples (a registry name).
     end_point : str
@@ -70,9 +74,10 @@ class PredictorSettings:
         canopy taut along the riser and the window-mean wind (``predict/start.py``).
         Scenarios with staged canopies always use the latter.
     ensemble_size : int
-        Members of the ensemble filter (the first of the sample pool); an update flies
-        at most this many samples when the filter is on.  Every member is flown along
-        the stream at each estimate, so the filter's cost per estimate grows with it.
+        Members of the ensemble filter (the first of the sample pool, which then holds
+        at least this many; at least :data:`MIN_ENSEMBLE`); an update flies at most this
+        many samples when the filter is on.  Every member is flown along the stream at
+        each estimate, so the filter's cost per estimate grows with it.
     correlated_sigma_factor : float
         The filter's attitude and rate sigmas are the estimate's times this factor: their
         errors are correlated in time (Gauss-Markov attitude, a constant gyro bias), while
@@ -143,8 +148,8 @@ class PredictorSettings:
         w = self.min_wind_window
         if not (math.isfinite(w) and 0 < w <= self.wind_window):
             raise bad("min_wind_window", "must be in (0, wind_window]", self.min_wind_window)
-        if not isinstance(self.ensemble_size, int) or self.ensemble_size < MIN_SAMPLES:
-            raise bad("ensemble_size", f"must be an integer >= {MIN_SAMPLES}", self.ensemble_size)
+        if not isinstance(self.ensemble_size, int) or self.ensemble_size < MIN_ENSEMBLE:
+            raise bad("ensemble_size", f"must be an integer >= {MIN_ENSEMBLE}", self.ensemble_size)
         f = self.correlated_sigma_factor
         if not (math.isfinite(f) and f >= 1.0):
             raise bad("correlated_sigma_factor", "must be a finite number >= 1", f)

@@ -45,7 +45,14 @@ from airdropsim.telemetry.estimate import Estimate
 #: Number of standard normal draws per sample (:func:`draw_starts`).
 N_NORMALS = 18
 
-__all__ = ["N_NORMALS", "SampleStarts", "draw_starts", "steady_wind", "wind_speed_heading"]
+__all__ = [
+    "N_NORMALS",
+    "SampleStarts",
+    "draw_starts",
+    "stated_sigma",
+    "steady_wind",
+    "wind_speed_heading",
+]
 
 
 def steady_wind(speed, from_heading_deg) -> np.ndarray:
@@ -80,7 +87,8 @@ class SampleStarts:
     wind: np.ndarray
 
 
-def _sigma(value, default) -> np.ndarray:
+def stated_sigma(value, default) -> np.ndarray:
+    """An estimate's stated 1-sigma ``value``, or ``default`` when it states none."""
     return np.asarray(default if value is None else value, dtype=float)
 
 
@@ -154,11 +162,11 @@ def draw_starts(
         The settled axes (x, z) of the wind estimate, the only ones used (default both).
     """
     n = params.shape[0]
-    pos = est.position + normals[:, 0:3] * _sigma(est.position_sigma, settings.position_sigma)
-    vel = est.velocity + normals[:, 3:6] * _sigma(est.velocity_sigma, settings.velocity_sigma)
-    tilt = normals[:, 6:9] * _sigma(est.attitude_sigma, settings.attitude_sigma)
+    pos = est.position + normals[:, 0:3] * stated_sigma(est.position_sigma, settings.position_sigma)
+    vel = est.velocity + normals[:, 3:6] * stated_sigma(est.velocity_sigma, settings.velocity_sigma)
+    tilt = normals[:, 6:9] * stated_sigma(est.attitude_sigma, settings.attitude_sigma)
     dcm = Rotation.from_rotvec(tilt).as_matrix() @ est.dcm  # R(dtheta) C_meas
-    rates = est.body_rates + normals[:, 9:12] * _sigma(est.rate_sigma, settings.rate_sigma)
+    rates = est.body_rates + normals[:, 9:12] * stated_sigma(est.rate_sigma, settings.rate_sigma)
     envs = envs.take(np.arange(n))  # own copy (its tables may be conditioned in place)
     prior = steady_wind(envs.wind[:, W_SPEED], envs.wind[:, W_FROM_HEADING])
     axes = np.ones(2, dtype=bool) if settled is None else np.asarray(settled, dtype=bool)
@@ -181,7 +189,9 @@ def draw_starts(
     quats = np.column_stack([xyzw[:, 3], xyzw[:, :3]])
     quats = np.where(quats[:, :1] < 0.0, -quats, quats)
     v_sigma = float(
-        np.hypot(np.max(_sigma(est.velocity_sigma, settings.velocity_sigma)), settings.air_sigma)
+        np.hypot(
+            np.max(stated_sigma(est.velocity_sigma, settings.velocity_sigma)), settings.air_sigma
+        )
     )
     # the air's spread per axis: the estimate's on a settled axis, else the prior winds'
     # over the pool (not this batch's, so that a sample does not depend on its batch)
@@ -189,7 +199,7 @@ def draw_starts(
     if wind_cov is not None:
         spread[axes] = np.diag(wind_cov)[axes]
     v_sigma = float(np.hypot(v_sigma, np.sqrt(np.max(spread))))
-    a_sigma = float(np.max(_sigma(est.attitude_sigma, settings.attitude_sigma)[[0, 2]]))
+    a_sigma = float(np.max(stated_sigma(est.attitude_sigma, settings.attitude_sigma)[[0, 2]]))
     # the direction only: ``from_uav`` puts the canopy at the model's own riser length
     canopy = canopy_along_riser(
         pos, vel, quats, rates, air, 1.0, attitude_sigma=a_sigma, velocity_sigma=v_sigma
