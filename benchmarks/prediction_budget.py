@@ -142,7 +142,7 @@ def main() -> None:
             worst_dt = max(worst_dt, pred.state_dt)
             p = c.prediction
             results[v].append((c.release_error, c.covered, p.release_t_hi - p.release_t_lo))
-    n = len(results[()])
+    n = len(next(iter(results.values())))
     print(f"{len(flights)} truth flights of seed {args.truth_seed}, {n} scored at "
           f"{args.lead:g} s before the release, {args.samples} samples, wind window "
           f"{args.wind_window:g} s")  # fmt: skip
