@@ -220,7 +220,7 @@ def test_bad_replay_is_one_line_and_exit_2(logs, tmp_path, edit, fragment):
 def test_a_bad_ensemble_size_is_one_line_and_exit_2(logs, tmp_path):
     _, _, _, csv_path = logs
     proc = cli("--replay", str(csv_path), "--ensemble-size", "2", "--out", str(tmp_path / "o"))
-    one_line_error(proc, "--ensemble-size: must be an integer >= 3")
+    one_line_error(proc, "--ensemble-size: must be an integer >= 16, got 2")
 
 
 def free_port() -> int:
