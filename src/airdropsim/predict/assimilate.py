@@ -137,13 +137,17 @@ class EnsembleFilter:
         starts."""
         envs = self.envs.take(members)
         self.correction.write(envs, members, self.t, math.inf)
-        return SampleStarts(self.y[members].copy(), envs, self.air()[members])
+        return SampleStarts(self.y[members].copy(), envs, self.air(members))
 
-    def air(self) -> np.ndarray:
-        """Each member's air at its UAV now, ground axes (n, 3), m/s."""
-        h = self.y[:, self._position.start + 1]
+    def air(self, members: np.ndarray | None = None) -> np.ndarray:
+        """The air at the UAV now of the ``members`` (default all), ground axes (k, 3), m/s."""
+        idx = self.members if members is None else np.asarray(members)
+        h = self.y[idx, self._position.start + 1]
         return np.array(
-            [wind_velocity(sample_environment(self.envs, j), self.t, h[j]) for j in range(len(h))]
+            [
+                wind_velocity(sample_environment(self.envs, j), self.t, hj)
+                for j, hj in zip(idx, h, strict=True)
+            ]
         )
 
     # ------------------------------------------------------------------ the parts

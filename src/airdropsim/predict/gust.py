@@ -51,6 +51,7 @@ __all__ = [
     "condition_gusts",
     "gust_model",
     "gust_time_constants",
+    "gust_u_heading",
     "window_variance",
 ]
 
@@ -67,18 +68,35 @@ class GustModel:
         return GustModel(self.tau[index], self.sigma[index])
 
 
-def gust_model(scenarios) -> GustModel | None:
-    """The gust model of the samples' scenarios; None when they have no turbulence."""
+def gust_u_heading(envs: EnvironmentBatch) -> np.ndarray:
+    """Direction (n,) of each sample's ``u`` gust axis, rad from ground ``x`` towards
+    ``z``: where its steady wind blows to (its from-heading + 180 deg), ``x`` without one."""
+    return np.where(
+        envs.wind[:, W_SPEED] > 0, np.radians(envs.wind[:, W_FROM_HEADING] + 180.0), 0.0
+    )
+
+
+def _dryden_constants(scenarios) -> np.ndarray | None:
+    """Per scenario ``(tau_u, tau_v, tau_w, sigma_u, sigma_v)``: the Dryden time constants
+    ``L / V`` (s, each sample's own descent speed ``V``) and the horizontal intensities
+    (m/s) of its turbulence; None when one has none."""
     rows = []
     for s in scenarios:
         d = turbulence_settings(s)
         if "sigma_u" not in d:
             return None
         v = float(d["airspeed"])
-        rows.append((float(d["length_u"]) / v, float(d["length_v"]) / v,
-                     float(d["sigma_u"]), float(d["sigma_v"])))  # fmt: skip
-    a = np.array(rows, dtype=float)
-    return GustModel(np.ascontiguousarray(a[:, :2]), np.ascontiguousarray(a[:, 2:]))
+        taus = [float(d[k]) / v for k in ("length_u", "length_v", "length_w")]
+        rows.append([*taus, float(d["sigma_u"]), float(d["sigma_v"])])
+    return np.array(rows, dtype=float)
+
+
+def gust_model(scenarios) -> GustModel | None:
+    """The gust model of the samples' scenarios; None when they have no turbulence."""
+    a = _dryden_constants(scenarios)
+    if a is None:
+        return None
+    return GustModel(np.ascontiguousarray(a[:, :2]), np.ascontiguousarray(a[:, 3:]))
 
 
 def window_variance(sigma: np.ndarray, tau: np.ndarray, window: float) -> np.ndarray:
@@ -144,8 +162,7 @@ def condition_gusts(
         rows = int(envs.turb_rows[j])
         table = envs.turbulence[j, :rows]
         g0 = np.asarray(table_value(t0, envs.turb_t0[j], envs.turb_dt[j], table))[[0, 2]]
-        toward = np.radians(envs.wind[j, W_FROM_HEADING] + 180.0 if envs.wind[j, W_SPEED] > 0
-                            else 0.0)  # fmt: skip
+        toward = gust_u_heading(envs)[j]
         e = np.array([[np.cos(toward), np.sin(toward)], [-np.sin(toward), np.cos(toward)]])
         var = gusts.sigma[j] ** 2  # (u, v)
         s0 = e.T @ np.diag(var) @ e  # the gust's covariance in (x, z)
@@ -172,14 +189,8 @@ def gust_time_constants(scenarios) -> np.ndarray | None:
     """The Dryden time constants ``(tau_u, tau_v, tau_w) = L / V`` (n, 3) of the
     scenarios' turbulence, s (each sample's own descent speed ``V``); None when they
     have none."""
-    rows = []
-    for s in scenarios:
-        d = turbulence_settings(s)
-        if "sigma_u" not in d:
-            return None
-        v = float(d["airspeed"])
-        rows.append([float(d[k]) / v for k in ("length_u", "length_v", "length_w")])
-    return np.array(rows, dtype=float)
+    a = _dryden_constants(scenarios)
+    return None if a is None else np.ascontiguousarray(a[:, :3])
 
 
 class AirCorrection:
@@ -211,9 +222,7 @@ class AirCorrection:
         n = envs.wind.shape[0]
         self.base = envs.turbulence.copy()
         self.tau = np.full((n, 3), np.inf) if tau is None else np.asarray(tau, dtype=float)
-        toward = np.where(
-            envs.wind[:, W_SPEED] > 0, np.radians(envs.wind[:, W_FROM_HEADING] + 180.0), 0.0
-        )
+        toward = gust_u_heading(envs)
         self.cos, self.sin = np.cos(toward), np.sin(toward)
         self.t = 0.0
         self.a = np.zeros((n, 3))  # u, v, w
