@@ -44,6 +44,7 @@ flight, so that row checks the harness (errors ~0).
     python benchmarks/prediction_budget.py [--flights 16] [--truth-seed 2000]
                                            [--wind-window 5] [--variants N]
                                            [--rows 2,6] [--samples 32]
+                                           [--setting NAME=VALUE]
 
 It also prints how well the gusts' own past forecasts them one lead ahead (the root mean
 square error over ``--forecast-series`` simulated Dryden series of the flights'
@@ -276,10 +277,13 @@ def main() -> None:
     ap.add_argument("--variants", type=int, default=len(VARIANTS), help="the first N rows")
     ap.add_argument("--rows", default="", help="these rows only (1-based, comma-separated)")
     ap.add_argument("--forecast-series", type=int, default=2000)
+    ap.add_argument("--setting", action="append", default=[], metavar="NAME=VALUE",
+                    help="a PredictorSettings field for every row (a number), repeatable")  # fmt: skip
     args = ap.parse_args()
     base = reference_scenario(["wind.turbulence=moderate"])
     fixed = {"seed": 7, "min_samples": args.samples, "max_samples": args.samples,
              "wind_window": args.wind_window}  # fmt: skip
+    fixed.update({k: float(v) for k, v in (item.split("=", 1) for item in args.setting)})
     exact = {k: (0.0, 0.0, 0.0) for k in
              ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma")}  # fmt: skip
     load0, cpu0, wall0 = os.getloadavg()[0], time.process_time(), time.perf_counter()

@@ -8,15 +8,15 @@ from the history.  The full 10 Hz replay of 50 flights is ``benchmarks/predictio
 its figures are in docs/prediction.md.
 
 Measured (seeds as here, 16 flights scored): the median within 0.3 s of the true
-release in 8 of 16 (3 of 16 before the filter), the interval containing the true
-release in 16 of 16, the true end point inside the (predictive) 2-sigma ellipse in 15
+release in 8 of 16 (3 of 16 before the filter), the interval (the 2nd to the 31st of
+the 32 times, content 88 %) containing the true release in 16 of 16, the true end point inside the (predictive) 2-sigma ellipse in 15
 of 16.  With a fixed count and fixed seeds the figures are deterministic; each bound
 leaves two flights of margin for what can legitimately move a borderline flight,
 floating point on another platform or a change of the integrator's steps (one end point
 lies at 2.17 sigma, several true releases within 0.1 s of an interval's end or of the
 0.3 s band, one at 0.30 s).  The release-time bound, 6 of 16, is under the issue's 90 % (not met:
-docs/prediction.md shows that the future gust alone keeps a predictor that knows the
-flight's state, parameters and air of now within 0.3 s in 50-57 % of flights), but
+docs/prediction_limit.md shows that the gusts to come keep a predictor that knows the
+flight's state, parameters and air of now within 0.3 s in 58 % of 50 flights), but
 well above what the predictor scores without the filter.
 """
 
@@ -64,8 +64,8 @@ def test_end_point_lies_in_its_two_sigma_ellipse(checks):
 def test_release_interval_covers_the_truth_without_being_vague(checks):
     covered = np.mean([c.covered for c in checks])
     assert covered >= 0.8  # measured 16 / 16; the issue's lower target (module docstring)
-    # the interval of 32 samples is their range: it claims 31 / 33 = 94 % (Wilks)
-    assert all(c.prediction.release_t_content >= 0.9 for c in checks)
+    # the interval of 32 samples is the 2nd to the 31st: it claims 29 / 33 = 88 % (Wilks)
+    assert all(c.prediction.release_t_content == pytest.approx(29 / 33) for c in checks)
 
 
 def test_release_time_median_is_near_the_truth_in_most_flights(checks):

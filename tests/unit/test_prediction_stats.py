@@ -123,7 +123,7 @@ def test_two_sigma_ellipse_holds_a_new_end_point_with_its_normal_content_for_any
     assert sigma_level(predictive_radius(2.0, n), n) == pytest.approx(2.0, rel=1e-12)
 
 
-@pytest.mark.parametrize("n", [4, 8, 19, 32, 256])
+@pytest.mark.parametrize("n", [4, 8, 9, 19, 30, 32, 36, 64, 256])
 def test_release_interval_holds_a_new_sample_with_its_stated_content(n):
     rng = np.random.default_rng(100 + n)
     draws = rng.gamma(2.0, 1.0, size=(REPS // 4, n + 1))  # skewed: the content is free of it
@@ -132,7 +132,12 @@ def test_release_interval_holds_a_new_sample_with_its_stated_content(n):
     inside = (old[:, r - 1] <= draws[:, n]) & (draws[:, n] <= old[:, n - r])
     # 10,000 repetitions: 4 standard errors at most 0.02
     assert np.mean(inside) == pytest.approx(content, abs=0.02)
-    assert content >= 0.9 if n >= 19 else r == 1 and content == pytest.approx((n - 1) / (n + 1))
+    if n >= 9:  # the content nearest 90 %: within half a rank step, 1 / (n + 1)
+        assert abs(content - 0.9) <= 1.0 / (n + 1) + 1e-12
+        assert all(abs(content - 0.9) <= abs((n + 1 - 2 * q) / (n + 1) - 0.9) + 1e-12
+                   for q in range(1, n // 2 + 1))  # fmt: skip
+    else:  # too few samples for 90 %: the range, with its lower content
+        assert r == 1 and content == pytest.approx((n - 1) / (n + 1))
 
 
 @pytest.mark.parametrize("speed, heading", [(3.0, 0.0), (5.0, 90.0), (2.0, -135.0)])

@@ -9,8 +9,10 @@ From the rows of the samples flown from the current estimate (``samples.csv``'s 
   as +inf: an order statistic that falls among them is +inf, "beyond the horizon".  The
   interval is ``[X_(r), X_(n+1-r)]`` of the ``n`` sorted times: a new draw of the same
   distribution lies inside with probability ``(n + 1 - 2 r) / (n + 1)`` whatever the
-  distribution (Wilks 1941), its *content*.  ``r`` is the largest rank with a content of
-  at least 90 %, ``r = floor(0.05 (n + 1))``; below 19 samples none reaches 90 % and the
+  distribution (Wilks 1941), its *content*.  ``r`` is the rank whose content is nearest
+  90 %, ``r = round(0.05 (n + 1))`` (a tie to the larger content), so that a 90 %
+  interval holds 90 % on average over the sample counts and within ``1 / (n + 1)`` of it
+  at each (88 % with 32 samples, 89 % with 36, 91 % with 64); below 9 samples the
   interval is the samples' range (``r = 1``), with its lower content stated
   (``release_t_content``: 60 % with 4 samples, 78 % with 8);
   the median release point of the samples that released;
@@ -64,8 +66,9 @@ TAIL = 0.05
 
 def interval_rank(n: int) -> tuple[int, float]:
     """Rank ``r`` (1-based) of the interval ``[X_(r), X_(n+1-r)]`` of ``n`` samples and
-    its content ``(n + 1 - 2 r) / (n + 1)`` (module docstring)."""
-    r = max(1, math.floor(TAIL * (n + 1) + 1e-9))
+    its content ``(n + 1 - 2 r) / (n + 1)``: the content nearest 90 %, a tie to the larger
+    (module docstring)."""
+    r = max(1, math.floor(TAIL * (n + 1) + 0.5 - 1e-9))
     return r, (n + 1 - 2 * r) / (n + 1)
 
 
@@ -105,8 +108,9 @@ class Prediction:
     release_t, release_t_lo, release_t_hi : float
         Median release time and its prediction interval (+inf: beyond the horizon).
     release_t_content : float
-        The interval's content: the probability that a new sample lies inside (0.9 or
-        more from 19 samples on; the samples' range below, ``(n - 1) / (n + 1)``).
+        The interval's content: the probability that a new sample lies inside (within
+        ``1 / (n + 1)`` of 0.9 from 9 samples on; the samples' range below,
+        ``(n - 1) / (n + 1)``).
     horizon : float
         The time the release watch ended at the latest (estimate time + horizon).
     release_x, release_y, release_z : float
