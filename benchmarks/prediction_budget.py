@@ -277,8 +277,13 @@ def main() -> None:
     ap.add_argument("--variants", type=int, default=len(VARIANTS), help="the first N rows")
     ap.add_argument("--rows", default="", help="these rows only (1-based, comma-separated)")
     ap.add_argument("--forecast-series", type=int, default=2000)
-    ap.add_argument("--setting", action="append", default=[], metavar="NAME=VALUE",
-                    help="a PredictorSettings field for every row (a number), repeatable")  # fmt: skip
+    ap.add_argument(
+        "--setting",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a PredictorSettings field for every row (a number), repeatable",
+    )
     args = ap.parse_args()
     base = reference_scenario(["wind.turbulence=moderate"])
     fixed = {"seed": 7, "min_samples": args.samples, "max_samples": args.samples,

@@ -9,15 +9,16 @@ its figures are in docs/prediction.md.
 
 Measured (seeds as here, 16 flights scored): the median within 0.3 s of the true
 release in 8 of 16 (3 of 16 before the filter), the interval (the 2nd to the 31st of
-the 32 times, content 88 %) containing the true release in 16 of 16, the true end point inside the (predictive) 2-sigma ellipse in 15
-of 16.  With a fixed count and fixed seeds the figures are deterministic; each bound
-leaves two flights of margin for what can legitimately move a borderline flight,
-floating point on another platform or a change of the integrator's steps (one end point
-lies at 2.17 sigma, several true releases within 0.1 s of an interval's end or of the
-0.3 s band, one at 0.30 s).  The release-time bound, 6 of 16, is under the issue's 90 % (not met:
-docs/prediction_limit.md shows that the gusts to come keep a predictor that knows the
-flight's state, parameters and air of now within 0.3 s in 58 % of 50 flights), but
-well above what the predictor scores without the filter.
+the 32 times, content 88 %) containing the true release in 16 of 16, the true end
+point inside the (predictive) 2-sigma ellipse in 15 of 16.  With a fixed count and
+fixed seeds the figures are deterministic; each bound leaves two flights of margin for
+what can legitimately move a borderline flight, floating point on another platform or a
+change of the integrator's steps (one end point lies at 2.17 sigma, several true
+releases within 0.1 s of an interval's end or of the 0.3 s band, one at 0.30 s).  The
+release-time bound, 6 of 16, is under the issue's 90 % (not met: docs/prediction_limit.md
+shows that the gusts to come keep a predictor that knows the flight's state, parameters
+and air of now within 0.3 s in 58 % of 50 flights), but well above what the predictor
+scores without the filter.
 """
 
 from __future__ import annotations
