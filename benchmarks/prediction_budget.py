@@ -293,7 +293,10 @@ def main() -> None:
              ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma")}  # fmt: skip
     load0, cpu0, wall0 = os.getloadavg()[0], time.process_time(), time.perf_counter()
     flights = [f for k in range(args.flights) if (f := truth_flight(base, args.truth_seed, k))]
-    rows = [VARIANTS[int(i) - 1] for i in args.rows.split(",")] if args.rows else None
+    picked = [int(i) for i in args.rows.split(",")] if args.rows else []
+    if any(not 1 <= i <= len(VARIANTS) for i in picked):
+        ap.error(f"--rows: each row must be 1..{len(VARIANTS)}, got {args.rows}")
+    rows = [VARIANTS[i - 1] for i in picked] or None
     results = {v: [] for v in (rows or VARIANTS[: args.variants])}
     worst_dt = 0.0
     for f in flights:
