@@ -162,25 +162,17 @@ class KnowingPredictor(Predictor):
         steady = basis @ wind_velocity(truth_env, t_knot, height) - truth_gust[k_now]
         n = envs.wind.shape[0]
         future = {}
-        for axis, sig, length in ((1, "sigma_v", "length_v"), (2, "sigma_w", "length_w")):
-            a, b, c = _filter_second_order(float(d[sig]), float(d[length]), float(d["airspeed"]))
-            phi, q = _discretize(a, b, dt)
-            rate = float(d["airspeed"]) / float(d[length])
-            x, cov = np.zeros(2), np.diag([1.0 / (4.0 * rate**3), 1.0 / (4.0 * rate)])
-            for k in range(k_now + 1):  # the exact gust rows observed (a tiny noise)
-                if k:
-                    x, cov = phi @ x, phi @ cov @ phi.T + q
-                gain = cov @ c / (c @ cov @ c + 1e-12)
-                x = x + gain * (truth_gust[k, axis] - c @ x)
-                cov = cov - np.outer(gain, c @ cov)
+        for axis in (1, 2):
+            phi, q, c, p0 = _shaping_filter(d, axis, dt)
+            x, cov = _given_rows(truth_gust[: k_now + 1, axis], phi, q, c, p0)
             root = np.linalg.cholesky(0.5 * (cov + cov.T) + 1e-18 * np.eye(2))
+            q_root = np.linalg.cholesky(q + 1e-18 * np.eye(2))
             xs = x[None, :] + rng.standard_normal((n, 2)) @ root.T
             rows = int(envs.turb_rows[0])
             series = np.empty((n, rows - k_now))
             for r in range(rows - k_now):
                 if r:
-                    xs = xs @ phi.T + rng.standard_normal((n, 2)) @ np.linalg.cholesky(
-                        q + 1e-18 * np.eye(2)).T  # fmt: skip
+                    xs = xs @ phi.T + rng.standard_normal((n, 2)) @ q_root.T
                 series[:, r] = xs @ c
             future[axis] = series
         for k in range(n):
@@ -224,6 +216,38 @@ class KnowingPredictor(Predictor):
                 envs.turbulence[k, r] += basis.T @ keep
 
 
+def _shaping_filter(d, axis, dt):
+    """The exact discretisation ``(phi, q, c, p0)`` over ``dt`` of gust ``axis``'s
+    MIL-F-8785C shaping filter (0 u: first order; 1 v, 2 w: second order) for the
+    turbulence settings ``d`` (``models.air.turbulence_settings``), with the filter
+    state's stationary covariance ``p0`` (closed form of the Lyapunov equation)."""
+    sigma, length = float(d["sigma_" + "uvw"[axis]]), float(d["length_" + "uvw"[axis]])
+    v = float(d["airspeed"])
+    tau = length / v
+    if axis == 0:
+        a, b, c = _filter_first_order(sigma, length, v)
+        p0 = np.array([[sigma**2]])
+    else:
+        a, b, c = _filter_second_order(sigma, length, v)
+        p0 = np.diag([tau**3 / 4.0, tau / 4.0])
+    phi, q = _discretize(a, b, dt)
+    return phi, q, c, p0
+
+
+def _given_rows(rows, phi, q, c, p0):
+    """Mean and covariance of the shaping filter's state at the last of the exactly
+    observed output ``rows`` (a Kalman filter from the stationary start, a tiny
+    measurement variance)."""
+    x, cov = np.zeros(len(c)), p0.copy()
+    for k, value in enumerate(rows):
+        if k:
+            x, cov = phi @ x, phi @ cov @ phi.T + q
+        gain = cov @ c / (c @ cov @ c + 1e-12)
+        x = x + gain * (value - c @ x)
+        cov = cov - np.outer(gain, c @ cov)
+    return x, cov
+
+
 def gust_forecast_errors(scenario, lead, n_series, seed=11):
     """RMS error (m/s) of forecasting each Dryden gust ``lead`` s ahead from its value now
     (``rho(lead) g(now)``, what ``AirCorrection`` uses) and from its whole past (the
@@ -240,25 +264,12 @@ def gust_forecast_errors(scenario, lead, n_series, seed=11):
     out = []
     for axis, name in enumerate("uvw"):
         tau, s = params[3 + axis] / v, lead
-        if axis == 0:
-            rho = np.exp(-s / tau)
-            a, b, c = _filter_first_order(params[0], params[3], v)
-            p0 = np.array([[params[0] ** 2]])
-        else:
-            rho = (1.0 - s / (2.0 * tau)) * np.exp(-s / tau)
-            a, b, c = _filter_second_order(params[axis], params[3 + axis], v)
-            p0 = np.diag([tau**3 / 4.0, tau / 4.0])
-        phi, q = _discretize(a, b, dt)
+        rho = np.exp(-s / tau) * (1.0 if axis == 0 else 1.0 - s / (2.0 * tau))
+        phi, q, c, p0 = _shaping_filter(d, axis, dt)
         ahead = np.linalg.matrix_power(phi, k_lead)
         e_value, e_past = [], []
         for g in series:
-            x, cov = np.zeros(len(c)), p0.copy()
-            for k in range(k_now + 1):
-                if k:
-                    x, cov = phi @ x, phi @ cov @ phi.T + q
-                gain = cov @ c / (c @ cov @ c + 1e-12)
-                x = x + gain * (g[k, axis] - c @ x)
-                cov = cov - np.outer(gain, c @ cov)
+            x, _ = _given_rows(g[: k_now + 1, axis], phi, q, c, p0)
             truth = g[k_now + k_lead, axis]
             e_value.append(truth - rho * g[k_now, axis])
             e_past.append(truth - c @ (ahead @ x))
