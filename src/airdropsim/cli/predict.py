@@ -93,6 +93,15 @@ def predict(
     ensemble: Annotated[
         int, typer.Option("--ensemble-size", metavar="N", help="ensemble filter members")
     ] = 64,
+    line_stretch: Annotated[
+        float,
+        typer.Option(
+            "--line-stretch-time",
+            metavar="S",
+            help="line stretch on the stream's clock, s: the origin of timed canopy-stage "
+            "triggers (0: the simulator's descent telemetry)",
+        ),
+    ] = 0.0,
     out: OutOpt = Path("airdropsim-predict"),
     set_: SetOpt = None,
 ) -> None:
@@ -119,6 +128,7 @@ def predict(
             threads=threads,
             assimilate=use_filter,
             ensemble_size=ensemble,
+            line_stretch_time=line_stretch,
         )
     except PredictorSettingsError as err:
         raise InputError(f"--{str(err).replace('_', '-')}") from None

@@ -44,13 +44,35 @@ from airdropsim.models.work import new_work
 from airdropsim.physics.environment import air_density, sample_environment, wind_velocity
 from airdropsim.scenario.stages import MAX_STAGES, TRIGGER_UNITS
 
-__all__ = ["first_stage_opens", "run_trigger", "stage_phases", "stage_start_params"]
+__all__ = [
+    "first_stage_opens",
+    "opened_stage_params",
+    "run_trigger",
+    "stage_phases",
+    "stage_start_params",
+]
 
 
 def stage_start_params(scenario) -> np.ndarray:
     """The parameter vector a run starts with: the first stage's (``pack_params`` of a
     scenario without stages)."""
     return stage_params(scenario, 0)
+
+
+def opened_stage_params(scenario, k: int, t_open: float, speed: float):
+    """Stage ``k`` fired at ``t_open`` (s) at the airspeed ``speed`` (m/s): its parameter
+    vector with the inflation slots of its filling (which starts at ``t_open``), its
+    filling time (0 without the reduced-order inflation) and its ``StageInflation``."""
+    opening = stage_inflation(scenario, k, max(speed, 0.1))
+    p_new = stage_params(scenario, k).copy()
+    t_f = opening.fill_time if scenario.inflation.model == "reduced_order" else 0.0
+    if t_f > 0:
+        p_new[L.P_INFL_T0] = t_open
+        p_new[L.P_INFL_TF] = t_f
+        p_new[L.P_INFL_EXP] = opening.growth_exponent
+        p_new[L.P_INFL_F0] = opening.initial_fraction
+        p_new[L.P_INFL_MOMENTUM] = 1.0 if scenario.inflation.added_mass_momentum else 0.0
+    return p_new, t_f, opening
 
 
 def _opening_record(run, j: int, k: int, fill: float, f0: float, speed, rho) -> dict:
@@ -100,9 +122,22 @@ def first_stage_opens(run, j: int, fill_time: float, f0: float) -> None:
     run.events[j]["stages"] = [rec]
 
 
-def _has_stage(k: int):
+def _has_stage(k: int, filling: bool = False):
+    """Whether stage ``k``'s trigger (or, ``filling``, its inflation) is ahead of each
+    sample: the sample has the stage, and it had not fired when the run started
+    (``run.data["stage_opened"]``: the stage open at the start, a run from a mid-flight
+    state; absent, stage 0).  A stage open at the start whose filling is still under way
+    (``stage_fill`` > 0) flies the rest of its inflation."""
+
     def applies(run, idx):
-        return np.array([stage_count(run.scenarios[j]) > k for j in idx], dtype=bool)
+        opened = run.data.get("stage_opened")
+        out = np.zeros(len(idx), dtype=bool)
+        for a, j in enumerate(idx):
+            if stage_count(run.scenarios[j]) <= k:
+                continue
+            k0 = 0 if opened is None else int(opened[j])
+            out[a] = k > k0 or (filling and k == k0 and run.data["stage_fill"][j] > 0)
+        return out
 
     return applies
 
@@ -152,16 +187,8 @@ def _stage_fires(k: int):
             s = run.scenarios[j]
             y_old, p_old = run.y[j].copy(), run.p[j].copy()
             u, speed, rho = _air(run, j, y_old, p_old)
-            opening = stage_inflation(s, k, max(speed, 0.1))
-            p_new = stage_params(s, k).copy()
             t = float(run.t[j])
-            t_f = opening.fill_time if s.inflation.model == "reduced_order" else 0.0
-            if t_f > 0:
-                p_new[L.P_INFL_T0] = t
-                p_new[L.P_INFL_TF] = t_f
-                p_new[L.P_INFL_EXP] = opening.growth_exponent
-                p_new[L.P_INFL_F0] = opening.initial_fraction
-                p_new[L.P_INFL_MOMENTUM] = 1.0 if s.inflation.added_mass_momentum else 0.0
+            p_new, t_f, opening = opened_stage_params(s, k, t, speed)
             r_can, v_can = spec.canopy_state(y_old, p_old)
             d = r_can - u.r
             dist = float(np.linalg.norm(d))
@@ -221,7 +248,7 @@ def stage_phases(
                 DESCENT,
                 Duration(lambda run, idx: np.array([run.data["stage_fill"][j] for j in idx])),
                 leave=_stage_open(k),
-                applies=_has_stage(k),
+                applies=_has_stage(k, filling=True),
                 on_ground=on_ground,
                 rows_dt=_fill_rows_dt,
             )

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from airdropsim.analysis.montecarlo import deterministic, sample_scenarios
+from airdropsim.integrate.stage_events import stage_start_params
 from airdropsim.models.air import environment
-from airdropsim.models.params import pack_params
 from airdropsim.physics.environment import EnvironmentBatch, stack_environments
 from airdropsim.scenario.schema import Scenario
 
@@ -38,7 +38,8 @@ class SamplePool:
     scenarios : list of Scenario
         The deterministic sample scenarios (draws written in).
     params : ndarray (size, layout.N_PARAMS)
-        ``models.params.pack_params`` of each.
+        Each one's parameters at line stretch: its first stage's canopy
+        (``integrate.stage_events.stage_start_params``).
     envs : EnvironmentBatch
         Their air over the plan's air duration (turbulence tables from t = 0).
     indices : ndarray (size,)
@@ -83,5 +84,5 @@ def draw_pool(scenario: Scenario, size: int, seed: int, duration: float) -> Samp
                 indices.append(k + i)
         k += size
     envs = stack_environments([environment(s, duration) for s in scenarios])
-    params = np.stack([pack_params(s) for s in scenarios])
+    params = np.stack([stage_start_params(s) for s in scenarios])
     return SamplePool(scenarios, params, envs, np.array(indices, dtype=np.int64))

@@ -14,7 +14,9 @@ by it (staged canopies, and ``assimilate=False``, keep them).  Each update
    the carrier's decaying speed right after the opening is a trend), else each sample
    keeps its prior wind (the estimate updates the prior, ``predict/start.py``);
 2. takes members of the sample pool (``predict/pool.py``) in an order drawn for the
-   update and draws their start from the estimate (``predict/start.py``);
+   update and draws their start from the estimate (``predict/start.py``); with canopy
+   stages, under the stage the stream is in (``predict/stages.py``: each member's
+   own canopy of that stage, its runs flying only the stages still ahead);
 3. flies them on the compiled batch engine through the end point's phases of the Monte
    Carlo (``analysis.montecarlo.samples.plan_for``: the release watch, the mechanism
    delay, the folded fall or the wing deployment and pull-up), started at the estimate's
@@ -52,14 +54,17 @@ from airdropsim.analysis.montecarlo.samples import END_POINTS, plan_for, sample_
 from airdropsim.integrate.engines import engine_for
 from airdropsim.integrate.plan import Watch
 from airdropsim.integrate.runner import run_plan
+from airdropsim.integrate.stage_events import opened_stage_params
 from airdropsim.models.air import turbulence_settings
 from airdropsim.models.registry import MODELS, get_model
+from airdropsim.physics.environment import sample_environment, wind_velocity
 from airdropsim.physics.wind import W_FROM_HEADING, W_SPEED
 from airdropsim.predict.assimilate import EnsembleFilter
 from airdropsim.predict.gust import gust_model
 from airdropsim.predict.pool import draw_pool
 from airdropsim.predict.prediction import Prediction, summarise
 from airdropsim.predict.settings import PredictorSettings, PredictorSettingsError
+from airdropsim.predict.stages import StageTracker
 from airdropsim.predict.start import N_NORMALS, SampleStarts, draw_starts, steady_wind
 from airdropsim.scenario.schema import Scenario
 from airdropsim.telemetry.estimate import Estimate, TelemetryError
@@ -142,6 +147,12 @@ class Predictor:
         self.filter = EnsembleFilter(self, st.ensemble_size) if filtered else None
         #: the pool members an update may fly: the ensemble's, or the whole pool
         self.capacity = self.pool.size if self.filter is None else self.filter.size
+        #: the canopy stage of the stream (``predict/stages.py``), or None without stages
+        self.stages = (
+            StageTracker(scenario, st.line_stretch_time, np.insert(prior.mean(axis=0), 1, 0.0))
+            if staged else None
+        )  # fmt: skip
+        self._stage_params: dict[tuple[int, int], tuple[np.ndarray, float]] = {}
 
     # ------------------------------------------------------------------ the wind
     def wind(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
@@ -183,6 +194,8 @@ class Predictor:
             )
         self._t.append(est.t)
         self._v.append(np.asarray(est.velocity, dtype=float))
+        if self.stages is not None:
+            self.stages.observe(est)
         if self.filter is not None:
             self.filter.step(est)
 
@@ -242,9 +255,53 @@ class Predictor:
             **stats,
         )
 
+    # ------------------------------------------------------------- canopy stages
+    def params(self, members: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The pool ``members``' parameters under the stream's canopy stage at ``t``,
+        and the seconds of that stage's filling each has left (``predict/stages.py``):
+        each member's own dispersed canopy, its filling from the stage's trigger at the
+        member's own airspeed then (its wind); the pool's parameters without stages."""
+        opening = None if self.stages is None else self.stages.current
+        if opening is None or opening.index == 0:
+            return self.pool.params[members], np.zeros(len(members))
+        out, left = np.empty((len(members), self.pool.params.shape[1])), np.empty(len(members))
+        for a, m in enumerate(members):
+            key = (int(m), opening.index)
+            if key not in self._stage_params:
+                wind = wind_velocity(
+                    sample_environment(self.pool.envs, int(m)), opening.t, opening.height
+                )
+                v = self._v[_at_or_after(self._t, opening.t)]
+                p, t_f, _ = opened_stage_params(
+                    self.pool.scenarios[m], opening.index, opening.t,
+                    float(np.linalg.norm(v - wind)),
+                )  # fmt: skip
+                self._stage_params[key] = (p, t_f)
+            p, t_f = self._stage_params[key]
+            out[a], left[a] = p, max(opening.t + t_f - t, 0.0)
+        return out, left
+
+    def _stage_now(self, run, fill_left: np.ndarray) -> None:
+        """A run from the estimate: the stages the stream opened are behind it
+        (``integrate/stage_events.py``: only later stages fire; one still filling
+        finishes its inflation), with their records in its events."""
+        tracker = self.stages
+        k = tracker.index
+        run.data["stage_opened"] = np.full(run.n, k)
+        run.data["stage_t_ls"] = np.full(run.n, tracker.line_stretch_time)
+        run.data["stage_t"] = np.full(run.n, tracker.current.t)
+        run.data["stage_fill"] = np.asarray(fill_left, dtype=float).copy()
+        records = [
+            {"index": o.index, "name": o.name, "t": o.t, "height": o.height,
+             "airspeed": o.airspeed, "fill_time": o.fill_time, "from_stream": True}
+            for o in tracker.openings
+        ]  # fmt: skip
+        for j in range(run.n):
+            run.events[j]["stages"] = [dict(r) for r in records]
+
     def _fly(self, est: Estimate, members: np.ndarray, normals: np.ndarray, wind) -> _Flown:
         """Fly the pool ``members`` from ``est`` with their ``normals`` (one engine run)."""
-        params = self.pool.params[members]
+        params, fill_left = self.params(members, est.t)
         starts = self.starts(est, members, normals, wind)
 
         def start_here(run) -> None:
@@ -254,6 +311,8 @@ class Predictor:
             run.t[:] = est.t
             run.data["p"] = params.copy()
             run.data["skip_front"] = True  # the mission's front is over
+            if self.stages is not None:
+                self._stage_now(run, fill_left)
 
         horizon = est.t + self.settings.horizon
         plan = replace(self.plan, start=start_here, phases=_watch_until(self.plan, horizon))
@@ -274,7 +333,7 @@ class Predictor:
         if self.filter is not None:
             return self.filter.starts(members)
         return draw_starts(
-            est, self.spec, self.pool.params[members], self.pool.envs.take(members), normals,
+            est, self.spec, self.params(members, est.t)[0], self.pool.envs.take(members), normals,
             self.settings, wind[0], wind[1], self.prior_wind_cov, self.gust_sigma,
             None if self.gusts is None else self.gusts.take(members), wind[2],
         )  # fmt: skip
@@ -287,6 +346,11 @@ class _Flown:
     rows: list[dict]
     censored: np.ndarray
     wind: np.ndarray
+
+
+def _at_or_after(times: list[float], t: float) -> int:
+    """Index of the first of the sorted ``times`` at or after ``t`` (the last if none)."""
+    return min(int(np.searchsorted(times, t)), len(times) - 1)
 
 
 def _source(settled: np.ndarray | None) -> str:

@@ -89,6 +89,11 @@ class PredictorSettings:
         1-sigma used when an estimate does not state its own (ground axes; m, m/s, rad
         about the ground axes, rad/s about the body axes): the stated figures of the
         telemetry noise model (docs/prediction.md, The noise model).
+    line_stretch_time : float
+        Line stretch (the first canopy stage's opening) on the stream's clock, s: the
+        origin of ``time`` stage triggers (``predict/stages.py``).  0 for the
+        simulator's descent telemetry, whose clock starts at the deployment; a flight
+        controller's clock (time since boot) needs the logged time.
     threads : int or None
         Threads of the compiled engine (None: numba's default, all cores).
     """
@@ -120,6 +125,7 @@ class PredictorSettings:
         math.radians(0.5),
     )
     rate_sigma: tuple[float, float, float] = (math.radians(0.14),) * 3
+    line_stretch_time: float = 0.0
     threads: int | None = None
 
     def __post_init__(self) -> None:
@@ -155,6 +161,8 @@ class PredictorSettings:
             raise bad("correlated_sigma_factor", "must be a finite number >= 1", f)
         if not (math.isfinite(self.horizon) and self.horizon > 0):
             raise bad("horizon", "must be a positive number of seconds", self.horizon)
+        if not math.isfinite(self.line_stretch_time):
+            raise bad("line_stretch_time", "must be a finite time in s", self.line_stretch_time)
         for name in ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v < 0):

@@ -1,0 +1,114 @@
+"""Release prediction under a staged canopy: the samples fly the stage the stream is in.
+
+The reference vehicle under a reefed canopy (C_D S = 0.3 m^2, descending at about
+18 m/s, too fast for the release criteria) disreefed 3 s after line stretch to the
+reference canopy's 0.6676 m^2.  The truth (the same scenario without dispersion, the
+campaign's row) releases at about 4.86 s, 1.9 s after the disreef.  Its simulated
+telemetry (10 Hz, the documented noise, seed 3) is replayed into the predictor.
+
+What would catch a wrong stage: samples that kept the reefed canopy after the disreef
+would not release within the horizon (the criteria's descent rate is never reached);
+samples that skipped the disreef from a checkpoint before it would release early, at
+the reefed canopy's swing, or never.  Tolerance 0.3 s: the issue's release-time target
+(the samples differ from the truth only by the telemetry noise and the canopy's
+taut-riser start).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from airdropsim.analysis.montecarlo.samples import simulate_samples
+from airdropsim.integrate.simulate import simulate
+from airdropsim.models import layout as L
+from airdropsim.models.stages import stage_params
+from airdropsim.predict import Predictor, PredictorSettings
+from airdropsim.scenario.load import example_toml, validate
+from airdropsim.scenario.schema import Scenario
+from airdropsim.telemetry.csv_io import write_estimates_csv
+from airdropsim.telemetry.estimate import TelemetryFrame
+from airdropsim.telemetry.flight_log import simulated_telemetry
+from tests.integration.test_cli import run
+
+DISREEF = 3.0  # s after line stretch
+TOLERANCE = 0.3  # s
+
+
+def staged_scenario():
+    d = Scenario().to_dict()
+    d["parachute"]["stages"] = [
+        {"name": "reefed", "drag_area": 0.3},
+        {"name": "full", "trigger": "disreef", "trigger_value": DISREEF, "drag_area": 0.6676},
+    ]
+    return validate(d)
+
+
+@pytest.fixture(scope="module")
+def flight():
+    s = staged_scenario()
+    truth = simulate_samples([s], end_point="folded_fall", threads=1)[0]["release_t"]
+    est = simulated_telemetry(simulate(s, "multibody").columns, 10.0, seed=3).estimates
+    return s, float(truth), est
+
+
+def replay(s, est, checkpoints):
+    pred = Predictor(s, PredictorSettings(seed=1, min_samples=16, max_samples=16, threads=1))
+    out = {}
+    for i in range(len(est)):
+        e = est[i]
+        if any(abs(e.t - c) < 1e-6 for c in checkpoints):
+            out[round(e.t, 1)] = pred.update(e)
+        else:
+            pred.observe(e)
+        if e.t >= max(checkpoints):
+            return pred, out
+    raise AssertionError("the stream ended before the last checkpoint")
+
+
+def test_the_truth_releases_after_the_disreef(flight):
+    _, truth, _ = flight
+    assert DISREEF + 1.0 < truth < DISREEF + 3.0
+
+
+def test_predictions_before_and_after_the_disreef_find_the_release(flight):
+    s, truth, est = flight
+    before, after = 1.0, round(truth - 1.0, 1)  # under the reefed canopy; 1 s before
+    pred, out = replay(s, est, (before, after))
+    assert pred.filter is None  # staged canopies fly without the ensemble filter
+    for t, p in out.items():
+        assert p.samples == 16 and p.failed == 0 and p.released == 16, t
+        assert abs(p.release_t - truth) < TOLERANCE, (t, p.release_t, truth)
+    assert out[after].release_t_lo <= truth <= out[after].release_t_hi
+    # after the disreef the samples fly the full canopy's drag area, each its own draw
+    assert pred.stages.index == 1
+    params, fill_left = pred.params(np.arange(4), after)
+    full = stage_params(s, 1)
+    area = params[:, L.P_CH_AREA] * params[:, L.P_CH_CD0]
+    assert area == pytest.approx(full[L.P_CH_AREA] * full[L.P_CH_CD0], rel=1e-12)
+    assert np.all(fill_left == 0.0)  # filled 0.36 s after the disreef
+
+
+def test_a_checkpoint_inside_the_filling_flies_the_rest_of_it(flight):
+    s, truth, est = flight
+    pred, out = replay(s, est, (DISREEF + 0.1,))
+    _, fill_left = pred.params(np.arange(4), DISREEF + 0.1)
+    opening = pred.stages.current
+    assert opening.index == 1 and opening.t == pytest.approx(DISREEF, abs=1e-9)
+    assert np.all((fill_left > 0) & (fill_left < opening.fill_time))
+    p = out[DISREEF + 0.1]
+    assert p.failed == 0 and abs(p.release_t - truth) < TOLERANCE
+
+
+def test_predict_replays_a_staged_scenario_from_the_command_line(flight, tmp_path):
+    s, truth, est = flight
+    toml = tmp_path / "staged.toml"
+    toml.write_text(example_toml(s))
+    short = est.select(np.arange(int(round((truth - 1.0) * 10)), int(round(truth * 10))))
+    csv_path = write_estimates_csv(tmp_path / "flight.csv", short, TelemetryFrame.from_scenario(s),
+                                   "staged test flight")  # fmt: skip
+    proc = run("predict", "--replay", str(csv_path), "--scenario", str(toml), "--samples", "8",
+               "--threads", "1", "--out", str(tmp_path / "p"))  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert (tmp_path / "p" / "predictions.csv").is_file()

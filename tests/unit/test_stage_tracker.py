@@ -1,0 +1,112 @@
+"""The canopy stage of a telemetry stream follows the scenario's trigger rules.
+
+``predict.stages.StageTracker`` applies each stage's trigger to the measured stream, in
+list order, a stage armed once the stage before is fully open, as the simulation does
+(``integrate/stage_events.py``).  Synthetic streams at 10 Hz: a steady descent at 15 m/s
+(or a deceleration), so each trigger's estimate is known exactly.  Times are compared to
+1e-9 s (sums of 0.1 s steps); a trigger on the state fires at the first estimate that
+meets it, so its time is an estimate's time, not the interpolated crossing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from airdropsim.models.stages import stage_inflation
+from airdropsim.predict.stages import StageTracker
+from airdropsim.scenario.load import validate
+from airdropsim.scenario.schema import Scenario
+from airdropsim.telemetry.estimate import Estimate
+
+DT = 0.1  # s, the stream's period
+H0 = 500.0  # m, the first estimate's height
+RATE = 15.0  # m/s, the steady descent
+
+
+def staged(*stages, **inflation):
+    d = Scenario().to_dict()
+    d["parachute"]["stages"] = [{"name": "reefed", "drag_area": 0.3}, *stages]
+    d["inflation"].update(inflation)
+    return validate(d)
+
+
+def stream(n: int, t0: float = 0.0, rate=lambda t: RATE):
+    h = H0
+    for i in range(n):
+        t = t0 + i * DT
+        if i:
+            h -= rate(t) * DT
+        yield Estimate(t, np.array([0.0, h, 0.0]), np.array([0.0, -rate(t), 0.0]),
+                       np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))  # fmt: skip
+
+
+def track(scenario, estimates, line_stretch_time=0.0):
+    tracker = StageTracker(scenario, line_stretch_time, np.zeros(3))
+    seen = []
+    for est in estimates:
+        tracker.observe(est)
+        seen.append(tracker.index)
+    return tracker, seen
+
+
+def test_a_disreef_fires_its_delay_after_the_stage_before():
+    s = staged({"name": "full", "trigger": "disreef", "trigger_value": 3.0, "drag_area": 0.6676})
+    tracker, seen = track(s, stream(50))
+    assert [o.name for o in tracker.openings] == ["reefed", "full"]
+    assert tracker.openings[1].t == pytest.approx(3.0, abs=1e-9)
+    assert seen.index(1) == 30  # the estimate at t = 3.0 s is the first under it
+    # the filling of the full canopy: the scenario's, at the airspeed of its trigger (the
+    # measured 15 m/s against no wind)
+    assert tracker.openings[1].fill_time == stage_inflation(s, 1, RATE).fill_time > 0
+
+
+def test_a_height_trigger_fires_at_the_first_estimate_at_or_below_it():
+    s = staged({"name": "main", "trigger": "height", "trigger_value": 440.0, "drag_area": 0.6676})
+    tracker, seen = track(s, stream(60))
+    # 500 - 15 t <= 440 from t = 4.0 s
+    assert tracker.openings[1].t == pytest.approx(4.0, abs=1e-9)
+    assert tracker.openings[1].height == pytest.approx(440.0, abs=1e-9)
+    assert seen.index(1) == 40
+
+
+def test_a_descent_rate_trigger_fires_when_the_measured_rate_falls_to_it():
+    s = staged({"name": "main", "trigger": "descent_rate", "trigger_value": 10.0,
+                "drag_area": 0.6676})  # fmt: skip
+    # 30 m/s falling by 4 m/s per second: 10 m/s at t = 5 s
+    tracker, _ = track(s, stream(80, rate=lambda t: max(30.0 - 4.0 * t, 8.0)))
+    assert tracker.openings[1].t == pytest.approx(5.0, abs=1e-9)
+
+
+def test_a_timed_trigger_counts_from_line_stretch_on_the_streams_clock():
+    s = staged({"name": "main", "trigger": "time", "trigger_value": 2.0, "drag_area": 0.6676})
+    tracker, _ = track(s, stream(40, t0=100.0), line_stretch_time=100.5)
+    assert tracker.openings[1].t == pytest.approx(102.5, abs=1e-9)
+    # line stretch at 0: the main opened at 2 s, before the stream
+    early, seen = track(s, stream(40, t0=100.0))
+    assert early.openings[1].t == pytest.approx(2.0, abs=1e-9) and seen[0] == 1
+
+
+def test_a_stage_waits_for_the_stage_before_to_fill():
+    s = staged(
+        {"name": "middle", "trigger": "disreef", "trigger_value": 1.0, "drag_area": 0.45,
+         "fill_time": 2.0},
+        {"name": "full", "trigger": "disreef", "trigger_value": 0.5, "drag_area": 0.6676},
+    )  # fmt: skip
+    tracker, seen = track(s, stream(60))
+    t = [o.t for o in tracker.openings]
+    assert t == pytest.approx([0.0, 1.0, 3.0], abs=1e-9)  # 1 + 2 s of filling, not 1.5
+    assert seen[29] == 1 and seen[30] == 2
+
+
+def test_without_reduced_order_inflation_a_stage_opens_at_once():
+    s = staged({"name": "full", "trigger": "disreef", "trigger_value": 3.0, "drag_area": 0.6676},
+               model="inflated")  # fmt: skip
+    tracker, _ = track(s, stream(40))
+    assert tracker.openings[1].fill_time == 0.0
+
+
+def test_before_any_estimate_the_first_stage_is_current():
+    s = staged({"name": "full", "trigger": "disreef", "trigger_value": 3.0, "drag_area": 0.6676})
+    tracker = StageTracker(s, 0.0, np.zeros(3))
+    assert tracker.index == 0 and tracker.current is None
