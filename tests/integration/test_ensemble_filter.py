@@ -87,3 +87,34 @@ def test_an_ensemble_that_cannot_explain_the_stream_restarts_instead_of_divergin
     assert f.restarts >= 1
     speeds = [np.linalg.norm(f.spec.uav_state(f.y[j], f.params[j]).v) for j in range(f.size)]
     assert max(speeds) < 100.0
+
+
+def test_a_member_that_fails_starts_again_from_the_estimate():
+    """A member with a non-finite state (as a numerical failure leaves it) fails in the
+    next propagation.  It starts again from that estimate, as at the first one: a finite
+    state at the estimate's speed (within the start's 0.1 m/s sigma and the canopy's
+    swing: 5 m/s), its air correction dropped; the other members fly on untouched by it.
+    Without the redraw the member kept the previous estimate's state."""
+    base = reference_scenario(BASE)
+    flight = truth_flight(base, 1000, 0)
+    pred = Predictor(base, PredictorSettings(seed=2, min_samples=8, max_samples=8))
+    tel = flight.telemetry
+    for i in range(10):
+        pred.observe(tel[i])
+    f = pred.filter
+    broken = np.array([1, 5])
+    f.y[broken] = np.nan
+    f.correction.a[broken] = 7.0
+    kept = np.setdiff1d(np.arange(f.size), broken)
+    y_kept = f.y[kept].copy()
+    f._propagate(tel[10])  # the propagation half of an estimate's step
+    assert f.redrawn == 2 and np.all(np.isfinite(f.y)) and f.t == tel[10].t
+    assert np.all(f.correction.a[broken] == 0.0)
+    assert not np.array_equal(f.y[kept], y_kept)  # the others flew to the estimate
+    v_meas = tel[10].velocity
+    for j in broken:
+        v = f.spec.uav_state(f.y[j], f.params[j]).v
+        assert np.linalg.norm(v - v_meas) < 5.0, (j, v, v_meas)
+    f._analyse(tel[10])
+    p = pred.update(tel[11])
+    assert p.failed == 0 and p.samples == 8

@@ -111,6 +111,8 @@ class EnsembleFilter:
         self.envs = None
         self.analyses = 0
         self.restarts = 0
+        #: members started again from an estimate after they failed
+        self.redrawn = 0
         #: the largest |mean innovation| / predicted sigma of the last analysis
         self.innovation_sigmas = 0.0
         self.correction: AirCorrection | None = None
@@ -129,7 +131,7 @@ class EnsembleFilter:
         if self.y is None:
             self._start(est)
             return
-        self._propagate(est.t)
+        self._propagate(est)
         self._analyse(est)
 
     def starts(self, members: np.ndarray) -> SampleStarts:
@@ -163,8 +165,9 @@ class EnsembleFilter:
         self.correction = AirCorrection(self.envs, self.tau)
         self.correction.t = est.t
 
-    def _propagate(self, t1: float) -> None:
+    def _propagate(self, est: Estimate) -> None:
         p = self.pred
+        t1 = est.t
         y0, t0, params, spec = self.y, self.t, self.params, self.spec
         self.correction.write(self.envs, self.members, t0, t1)
 
@@ -184,9 +187,26 @@ class EnsembleFilter:
         with np.errstate(all="ignore"):
             run = run_plan(plan, self.scenarios, spec.name, p.engine, envs=self.envs)
         ok = run.alive & np.all(np.isfinite(run.y), axis=1)
-        # a member that failed (ground contact, a numerical failure) keeps its last state
-        self.y = np.where(ok[:, None], run.y, y0)
-        self.t = t1
+        self.y, self.t = run.y.copy(), t1
+        if not ok.all():
+            self._redraw(est, np.flatnonzero(~ok))
+
+    def _redraw(self, est: Estimate, failed: np.ndarray) -> None:
+        """The ``failed`` members (ground contact, a numerical failure: no state at the
+        estimate's time) start again from ``est``, as at the first estimate, with their own
+        parameters and prior air; the analysis then pulls them in with the others."""
+        p = self.pred
+        self.redrawn += int(failed.size)
+        rng = np.random.default_rng([p.settings.seed, SEED_STREAM, self.analyses + 1, 1])
+        normals = rng.standard_normal((failed.size, N_NORMALS))
+        s = draw_starts(
+            est, self.spec, self.params[failed], p.pool.envs.take(failed), normals,
+            p.settings, None, None, p.prior_wind_cov, p.gust_sigma,
+        )  # fmt: skip
+        self.y[failed] = s.y
+        for mine, prior in zip(self.envs, s.envs, strict=True):
+            mine[failed] = prior
+        self.correction.forget(failed)
 
     def _observed(self, est: Estimate):
         """Each member's observables ``h`` (n, k) and the measured values ``m`` (k,)

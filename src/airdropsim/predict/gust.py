@@ -237,6 +237,11 @@ class AirCorrection:
         self.a[:, 1] += -self.sin * d[:, 0] + self.cos * d[:, 2]
         self.a[:, 2] += d[:, 1]
 
+    def forget(self, index: np.ndarray) -> None:
+        """Drop the corrections of samples ``index``: their air is their own again."""
+        self.a[index] = 0.0
+        self.b[index] = 0.0
+
     def _decay(self, t: float) -> None:
         lag = t - self.t
         if lag <= 0.0:
