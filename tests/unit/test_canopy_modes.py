@@ -86,3 +86,32 @@ def test_modal_drag_change_stays_small_over_a_descent(d):
     qd = raw.y[:, L.S_MODE_QD : L.S_MODE_QD + 6]
     change = np.abs(_drag_change(p, q.T, qd.T))
     assert np.max(change) < 0.05
+
+
+@pytest.mark.parametrize("factor", [0.3, 1.0, 2.5])
+def test_the_modal_equilibrium_holds_at_any_dynamic_pressure(factor):
+    """The membrane law's load and stiffness both scale with the dynamic pressure, so the
+    static deflection does not depend on it (the test above, across a factor 2.8).  From
+    the ejection state with the airspeed scaled by 0.3 (a settled canopy: a tenth of the
+    ejection's pressure, where a prediction starts), 1 and 2.5 (six times it), the
+    equilibrium is the ejection's to 1e-9 relative and the modal accelerations vanish to
+    round-off (1e-9 of the stiffness term).  An iteration on the reference stiffness
+    alone stopped at 44 % of it at 0.3 and diverged at 2.5."""
+    from airdropsim.models import multibody
+    from airdropsim.models.air import environment
+    from airdropsim.models.work import new_work
+
+    s = reference_scenario()
+    p = pack_params(s)
+    env = environment(s, 1.0)
+    y0 = get_model("multibody").initial_state(s, p)
+    y = y0.copy()
+    y[L.S_V_UAV : L.S_V_UAV + 3] *= factor
+    y[L.S_MODE_Q : L.S_MODE_Q + 6] = 0.0
+    multibody.modal_equilibrium(y, p, env)
+    q, q0 = y[L.S_MODE_Q : L.S_MODE_Q + 6], y0[L.S_MODE_Q : L.S_MODE_Q + 6]
+    assert q == pytest.approx(q0, rel=1e-9, abs=1e-12)
+    d = np.empty_like(y)
+    multibody.rhs(0.0, y, p, env, d, new_work())
+    stiffness = (p[L.P_OMEGA_N : L.P_OMEGA_N + 6] * factor) ** 2 * np.abs(q)
+    assert np.all(np.abs(d[L.S_MODE_QD : L.S_MODE_QD + 6]) <= 1e-9 * stiffness.max())

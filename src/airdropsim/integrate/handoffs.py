@@ -367,5 +367,5 @@ def initial_state_from_inflated(
         and modes.enabled
         and modes.initial == "equilibrium"
     ):
-        spec.equilibrium(y, p, env)
+        spec.equilibrium(y, p, env, float(state.t))
     return y

@@ -376,20 +376,34 @@ def initial_state(scenario: Scenario, p: np.ndarray, env: Environment) -> np.nda
     return y
 
 
-def modal_equilibrium(y: np.ndarray, p: np.ndarray, env: Environment, iterations: int = 8) -> None:
-    """Set the modal displacements to their static equilibrium under the initial load.
+def modal_equilibrium(
+    y: np.ndarray, p: np.ndarray, env: Environment, t: float = 0.0, iterations: int = 8
+) -> None:
+    """Set the modal displacements to their static equilibrium under the load of ``y``
+    at time ``t`` (s).
 
     Fixed-point iteration ``q <- q + q''(q) / w^2`` (the load depends weakly on ``q``
     through the incidence shift), in the steady air of ``env`` (its turbulence is not
-    read: the equilibrium is that of the mean load).
+    read: the equilibrium is that of the mean load).  ``w`` is each mode's stiffness in
+    the state ``y``, ``w_n sqrt(qbar / qbar_ref)`` at the canopy's dynamic pressure
+    (:func:`oscillators`): with ``w_n`` alone the iteration contracts only by
+    ``1 - qbar / qbar_ref`` per step, which left a start under a settled canopy
+    (``qbar`` a tenth of the ejection's) at 44 % of its equilibrium after the 8 steps,
+    and diverges above twice the reference pressure.  Modes without stiffness (no air)
+    keep their displacement.
     """
-    omega2 = p[L.P_OMEGA_N : L.P_OMEGA_N + 6] ** 2
     steady = env._replace(turb_t0=0.0, turb_dt=1.0, turbulence=np.zeros((1, 3)))
     d = np.empty_like(y)
     work = W.new_work()
+    osc = np.zeros(6 * OSC_SIZE)
+    if oscillators(t, y, p, steady, osc, work) == 0:
+        return
+    omega2 = osc[OS_OMEGA::OSC_SIZE] ** 2
+    stiff = omega2 > 0.0
     for _ in range(iterations):
-        rhs(0.0, y, p, steady, d, work)
-        y[L.S_MODE_Q : L.S_MODE_Q + 6] += d[L.S_MODE_QD : L.S_MODE_QD + 6] / omega2
+        rhs(t, y, p, steady, d, work)
+        acc = d[L.S_MODE_QD : L.S_MODE_QD + 6]
+        y[L.S_MODE_Q : L.S_MODE_Q + 6] += np.where(stiff, acc / np.where(stiff, omega2, 1.0), 0.0)
 
 
 def state_from_uav(

@@ -110,8 +110,9 @@ class ModelSpec:
     fall_model : str
         The model the folded UAV falls as after this descent model (``folded_fall``).
     equilibrium : callable or None
-        ``(y, p, env) -> None``: settle the model's internal (modal) states in place at
-        their static equilibrium under the load of ``y`` (the multibody canopy modes).
+        ``(y, p, env, t) -> None``: settle the model's internal (modal) states in place
+        at their static equilibrium under the load of ``y`` at time ``t`` (the multibody
+        canopy modes).
     extra_columns : callable or None
         ``(y) -> {name: column}``: output columns of this model only.
     mass_centre : callable or None

@@ -211,5 +211,5 @@ def draw_starts(
         omega = dcm[j] @ rates[j]
         y[j] = spec.from_uav(u, axis[j], omega, params[j])
         if spec.equilibrium is not None and params[j, L.P_MODES_ON] > 0.5:
-            spec.equilibrium(y[j], params[j], sample_environment(envs, j))
+            spec.equilibrium(y[j], params[j], sample_environment(envs, j), est.t)
     return SampleStarts(y, envs, wind)
