@@ -50,6 +50,7 @@ __all__ = [
     "run_trigger",
     "stage_phases",
     "stage_start_params",
+    "state_under_stage",
 ]
 
 
@@ -73,6 +74,22 @@ def opened_stage_params(scenario, k: int, t_open: float, speed: float):
         p_new[L.P_INFL_F0] = opening.initial_fraction
         p_new[L.P_INFL_MOMENTUM] = 1.0 if scenario.inflation.added_mass_momentum else 0.0
     return p_new, t_f, opening
+
+
+def state_under_stage(spec, y_old: np.ndarray, p_old: np.ndarray, p_new: np.ndarray):
+    """The model's state under a new stage's parameters ``p_new``: rebuilt from the
+    UAV's state and the canopy's direction and rate in ``y_old`` (``from_uav``: the
+    stage's geometry and masses; the canopy modes start undeformed)."""
+    u = spec.uav_state(y_old, p_old)
+    r_can, v_can = spec.canopy_state(y_old, p_old)
+    d = r_can - u.r
+    dist = float(np.linalg.norm(d))
+    if dist > 1e-9:
+        axis = -d / dist
+        omega = np.cross(d, v_can - u.v) / dist**2
+    else:  # a model whose canopy is the point itself
+        axis, omega = np.array([0.0, -1.0, 0.0]), np.zeros(3)
+    return spec.from_uav(u, axis, omega, p_new)
 
 
 def _opening_record(run, j: int, k: int, fill: float, f0: float, speed, rho) -> dict:
@@ -189,15 +206,7 @@ def _stage_fires(k: int):
             u, speed, rho = _air(run, j, y_old, p_old)
             t = float(run.t[j])
             p_new, t_f, opening = opened_stage_params(s, k, t, speed)
-            r_can, v_can = spec.canopy_state(y_old, p_old)
-            d = r_can - u.r
-            dist = float(np.linalg.norm(d))
-            if dist > 1e-9:
-                axis = -d / dist
-                omega = np.cross(d, v_can - u.v) / dist**2
-            else:  # a model whose canopy is the point itself
-                axis, omega = np.array([0.0, -1.0, 0.0]), np.zeros(3)
-            run.y[j] = spec.from_uav(u, axis, omega, p_new)
+            run.y[j] = state_under_stage(spec, y_old, p_old, p_new)
             run.p[j] = p_new
             fill[j] = t_f
             run.data["stage_t"][j] = t

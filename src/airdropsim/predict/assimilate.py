@@ -70,6 +70,7 @@ from scipy.spatial.transform import Rotation
 
 from airdropsim.integrate.plan import DESCENT, Phase, Plan, Until
 from airdropsim.integrate.runner import run_plan
+from airdropsim.integrate.stage_events import state_under_stage
 from airdropsim.physics.environment import sample_environment, wind_velocity
 from airdropsim.physics.rotation import quat_to_dcm_many
 from airdropsim.predict.gust import AirCorrection, gust_time_constants
@@ -104,6 +105,8 @@ class EnsembleFilter:
         self.size = int(size)
         self.members = np.arange(self.size)
         self.params = predictor.pool.params[: self.size]
+        #: the canopy stage the members fly (``predict/stages.py``; 0 without stages)
+        self.stage = 0
         self.scenarios = predictor.pool.scenarios[: self.size]
         self.spec = predictor.spec
         self.t: float | None = None
@@ -157,6 +160,8 @@ class EnsembleFilter:
         p = self.pred
         rng = np.random.default_rng([p.settings.seed, SEED_STREAM, 0, self.restarts + 1])
         normals = rng.standard_normal((self.size, N_NORMALS))
+        self.params = p.params(self.members, est.t)[0]
+        self.stage = 0 if p.stages is None else p.stages.index
         s = draw_starts(
             est, self.spec, self.params, p.pool.envs.take(self.members), normals, p.settings,
             None, None, p.prior_wind_cov, p.gust_sigma,
@@ -166,8 +171,32 @@ class EnsembleFilter:
         self.correction.t = est.t
 
     def _propagate(self, est: Estimate) -> None:
+        """Fly the members to ``est``'s time, through the canopy stages the stream opened
+        since the last estimate (each member's state rebuilt under the stage at its
+        trigger, as the simulation's stage event does); members that fail start again
+        from ``est``."""
+        failed = np.zeros(self.size, dtype=bool)
+        tracker = self.pred.stages
+        while tracker is not None and self.stage < tracker.index:
+            opening = tracker.openings[self.stage + 1]
+            if opening.t > self.t:
+                failed |= ~self._fly_to(min(opening.t, est.t))
+            self._stage_change(opening, failed)
+        if est.t > self.t:
+            failed |= ~self._fly_to(est.t)
+        if failed.any():
+            self._redraw(est, np.flatnonzero(failed))
+
+    def _stage_change(self, opening, failed: np.ndarray) -> None:
+        p_new = self.pred.params_under(self.members, opening, self.t)[0]
+        for j in np.flatnonzero(~failed):
+            self.y[j] = state_under_stage(self.spec, self.y[j], self.params[j], p_new[j])
+        self.params = p_new
+        self.stage = opening.index
+
+    def _fly_to(self, t1: float) -> np.ndarray:
+        """Fly the members from ``self.t`` to ``t1``; returns which did not fail."""
         p = self.pred
-        t1 = est.t
         y0, t0, params, spec = self.y, self.t, self.params, self.spec
         self.correction.write(self.envs, self.members, t0, t1)
 
@@ -186,10 +215,8 @@ class EnsembleFilter:
                     lambda s: math.inf, p.plan.air_duration, "propagated")  # fmt: skip
         with np.errstate(all="ignore"):
             run = run_plan(plan, self.scenarios, spec.name, p.engine, envs=self.envs)
-        ok = run.alive & np.all(np.isfinite(run.y), axis=1)
         self.y, self.t = run.y.copy(), t1
-        if not ok.all():
-            self._redraw(est, np.flatnonzero(~ok))
+        return run.alive & np.all(np.isfinite(run.y), axis=1)
 
     def _redraw(self, est: Estimate, failed: np.ndarray) -> None:
         """The ``failed`` members (ground contact, a numerical failure: no state at the

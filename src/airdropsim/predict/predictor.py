@@ -5,7 +5,7 @@
 (``predict/assimilate.py``): every estimate, predicted from or only observed, brings
 them to its time and updates their state, the canopy's included, and their air; an
 update's samples then start from those members, and steps 1 and 3 below are replaced
-by it (staged canopies, and ``assimilate=False``, keep them).  Each update
+by it (``assimilate=False`` keeps them).  Each update
 
 1. adds the estimate to the history and estimates the wind from its last
    ``wind_window`` seconds (``telemetry.wind_estimate``); the estimate is used when it is
@@ -124,10 +124,8 @@ class Predictor:
             else float(st.floor_height)
         )  # fmt: skip
         self.plan = plan_for(st.end_point)
-        staged = bool(scenario.parachute.stages)
-        filtered = st.assimilate and not staged
         # with the filter the pool holds the whole ensemble, however few samples fly
-        size = max(st.max_samples, st.ensemble_size) if filtered else st.max_samples
+        size = max(st.max_samples, st.ensemble_size) if st.assimilate else st.max_samples
         self.pool = draw_pool(scenario, size, st.seed, self.plan.air_duration(scenario))
         self.engine = engine_for("batch", st.threads)
         prior = steady_wind(
@@ -143,16 +141,16 @@ class Predictor:
         #: samples per batch after the floor: one per engine thread unless set
         self.batch = st.batch or (numba.get_num_threads() if st.threads is None else st.threads)
         self._reserve = FIRST_RESERVE
-        #: the ensemble filter of the stream (``predict/assimilate.py``), or None
-        self.filter = EnsembleFilter(self, st.ensemble_size) if filtered else None
-        #: the pool members an update may fly: the ensemble's, or the whole pool
-        self.capacity = self.pool.size if self.filter is None else self.filter.size
         #: the canopy stage of the stream (``predict/stages.py``), or None without stages
         self.stages = (
             StageTracker(scenario, st.line_stretch_time, np.insert(prior.mean(axis=0), 1, 0.0))
-            if staged else None
+            if scenario.parachute.stages else None
         )  # fmt: skip
         self._stage_params: dict[tuple[int, int], tuple[np.ndarray, float]] = {}
+        #: the ensemble filter of the stream (``predict/assimilate.py``), or None
+        self.filter = EnsembleFilter(self, st.ensemble_size) if st.assimilate else None
+        #: the pool members an update may fly: the ensemble's, or the whole pool
+        self.capacity = self.pool.size if self.filter is None else self.filter.size
 
     # ------------------------------------------------------------------ the wind
     def wind(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
@@ -261,7 +259,11 @@ class Predictor:
         and the seconds of that stage's filling each has left (``predict/stages.py``):
         each member's own dispersed canopy, its filling from the stage's trigger at the
         member's own airspeed then (its wind); the pool's parameters without stages."""
-        opening = None if self.stages is None else self.stages.current
+        return self.params_under(members, None if self.stages is None else self.stages.current, t)
+
+    def params_under(self, members: np.ndarray, opening, t: float):
+        """:meth:`params` under the stage ``opening`` (a ``StageOpening``, None: the
+        first stage) at ``t``."""
         if opening is None or opening.index == 0:
             return self.pool.params[members], np.zeros(len(members))
         out, left = np.empty((len(members), self.pool.params.shape[1])), np.empty(len(members))

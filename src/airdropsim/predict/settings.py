@@ -72,7 +72,6 @@ class PredictorSettings:
         state and the air from the history through the model (``predict/assimilate.py``;
         the default); False: each update starts its samples from the estimate with the
         canopy taut along the riser and the window-mean wind (``predict/start.py``).
-        Scenarios with staged canopies always use the latter.
     ensemble_size : int
         Members of the ensemble filter (the first of the sample pool, which then holds
         at least this many; at least :data:`MIN_ENSEMBLE`); an update flies at most this
