@@ -393,17 +393,26 @@ def modal_equilibrium(
     keep their displacement.
     """
     steady = env._replace(turb_t0=0.0, turb_dt=1.0, turbulence=np.zeros((1, 3)))
+    _settle_modes(float(t), y, p, steady, int(iterations))
+
+
+@numba.njit(cache=True, nogil=True)
+def _settle_modes(t, y, p, env, iterations):
+    """The iteration of :func:`modal_equilibrium` (compiled: it calls the right-hand
+    side ``iterations`` times)."""
     d = np.empty_like(y)
-    work = W.new_work()
+    work = np.empty(W.WORK_SIZE)
     osc = np.zeros(6 * OSC_SIZE)
-    if oscillators(t, y, p, steady, osc, work) == 0:
+    if oscillators(t, y, p, env, osc, work) == 0:
         return
-    omega2 = osc[OS_OMEGA::OSC_SIZE] ** 2
-    stiff = omega2 > 0.0
+    omega2 = np.empty(6)
+    for i in range(6):
+        omega2[i] = osc[i * OSC_SIZE + OS_OMEGA] ** 2
     for _ in range(iterations):
-        rhs(t, y, p, steady, d, work)
-        acc = d[L.S_MODE_QD : L.S_MODE_QD + 6]
-        y[L.S_MODE_Q : L.S_MODE_Q + 6] += np.where(stiff, acc / np.where(stiff, omega2, 1.0), 0.0)
+        rhs(t, y, p, env, d, work)
+        for i in range(6):
+            if omega2[i] > 0.0:
+                y[L.S_MODE_Q + i] += d[L.S_MODE_QD + i] / omega2[i]
 
 
 def state_from_uav(
