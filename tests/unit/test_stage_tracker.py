@@ -4,8 +4,9 @@
 list order, a stage armed once the stage before is fully open, as the simulation does
 (``integrate/stage_events.py``).  Synthetic streams at 10 Hz: a steady descent at 15 m/s
 (or a deceleration), so each trigger's estimate is known exactly.  Times are compared to
-1e-9 s (sums of 0.1 s steps); a trigger on the state fires at the first estimate that
-meets it, so its time is an estimate's time, not the interpolated crossing.
+1e-9 s (sums of 0.1 s steps); a trigger on the state is found at the first estimate
+that meets it and its time interpolated linearly from the estimate before, exact for
+these linear streams.
 """
 
 from __future__ import annotations
@@ -61,21 +62,37 @@ def test_a_disreef_fires_its_delay_after_the_stage_before():
     assert tracker.openings[1].fill_time == stage_inflation(s, 1, RATE).fill_time > 0
 
 
-def test_a_height_trigger_fires_at_the_first_estimate_at_or_below_it():
-    s = staged({"name": "main", "trigger": "height", "trigger_value": 440.0, "drag_area": 0.6676})
+def test_a_height_trigger_fires_at_the_crossing_between_estimates():
+    s = staged({"name": "main", "trigger": "height", "trigger_value": 439.25, "drag_area": 0.6676})
     tracker, seen = track(s, stream(60))
-    # 500 - 15 t <= 440 from t = 4.0 s
-    assert tracker.openings[1].t == pytest.approx(4.0, abs=1e-9)
-    assert tracker.openings[1].height == pytest.approx(440.0, abs=1e-9)
-    assert seen.index(1) == 40
+    # 500 - 15 t = 439.25 at t = 4.05 s: found at the estimate of 4.1 s, interpolated
+    assert tracker.openings[1].t == pytest.approx(4.05, abs=1e-9)
+    assert seen.index(1) == 41
+    on_grid, _ = track(staged({"name": "main", "trigger": "height", "trigger_value": 440.0,
+                               "drag_area": 0.6676}), stream(60))  # fmt: skip
+    assert on_grid.openings[1].t == pytest.approx(4.0, abs=1e-9)
 
 
 def test_a_descent_rate_trigger_fires_when_the_measured_rate_falls_to_it():
     s = staged({"name": "main", "trigger": "descent_rate", "trigger_value": 10.0,
                 "drag_area": 0.6676})  # fmt: skip
-    # 30 m/s falling by 4 m/s per second: 10 m/s at t = 5 s
+    # 30 m/s falling by 4 m/s per second: 10 m/s at t = 5 s (linear: interpolated exactly)
     tracker, _ = track(s, stream(80, rate=lambda t: max(30.0 - 4.0 * t, 8.0)))
     assert tracker.openings[1].t == pytest.approx(5.0, abs=1e-9)
+    # 10 m/s reached at 4.975 s: between the estimates of 4.9 and 5.0 s
+    late, _ = track(s, stream(80, rate=lambda t: max(29.9 - 4.0 * t, 8.0)))
+    assert late.openings[1].t == pytest.approx(4.975, abs=1e-9)
+
+
+def test_a_height_crossed_while_the_stage_before_filled_fires_when_it_is_open():
+    s = staged(
+        {"name": "middle", "trigger": "disreef", "trigger_value": 1.0, "drag_area": 0.45,
+         "fill_time": 2.0},
+        {"name": "main", "trigger": "height", "trigger_value": 470.0, "drag_area": 0.6676},
+    )  # fmt: skip
+    tracker, _ = track(s, stream(60))
+    # 470 m at t = 2.0 s, while the middle stage fills from 1 to 3 s: the main at 3 s
+    assert [o.t for o in tracker.openings] == pytest.approx([0.0, 1.0, 3.0], abs=1e-9)
 
 
 def test_a_timed_trigger_counts_from_line_stretch_on_the_streams_clock():

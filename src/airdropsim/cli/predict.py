@@ -93,13 +93,22 @@ def predict(
     ensemble: Annotated[
         int, typer.Option("--ensemble-size", metavar="N", help="ensemble filter members")
     ] = 64,
+    time_origin: Annotated[
+        float,
+        typer.Option(
+            "--time-origin",
+            metavar="S",
+            help="the scenario's t = 0 (the deployment) on the stream's clock, s (0: the "
+            "simulator's telemetry; a flight controller's time since boot needs its time)",
+        ),
+    ] = 0.0,
     line_stretch: Annotated[
         float,
         typer.Option(
             "--line-stretch-time",
             metavar="S",
-            help="line stretch on the stream's clock, s: the origin of timed canopy-stage "
-            "triggers (0: the simulator's descent telemetry)",
+            help="line stretch on the scenario's clock, s: the origin of timed canopy-stage "
+            "triggers (0: a descent from the deployment)",
         ),
     ] = 0.0,
     out: OutOpt = Path("airdropsim-predict"),
@@ -128,6 +137,7 @@ def predict(
             threads=threads,
             assimilate=use_filter,
             ensemble_size=ensemble,
+            time_origin=time_origin,
             line_stretch_time=line_stretch,
         )
     except PredictorSettingsError as err:

@@ -349,6 +349,8 @@ def _watch(run: Run, phase: Phase, idx: np.ndarray) -> np.ndarray:
             for j in idx:
                 run.fail(j, category, outcome, stop.reason(run, j, True))
             return np.empty(0, dtype=np.int64)
+        for j in np.setdiff1d(idx, go):  # at or past its horizon when the watch starts
+            run.fail(j, category, outcome, stop.reason(run, j, horizon[j] > run.t_limit[j]))
         for a, j in enumerate(go):
             st = int(out.status[a])
             if st == STATUS_WATCH:

@@ -383,14 +383,14 @@ def modal_equilibrium(
     at time ``t`` (s).
 
     Fixed-point iteration ``q <- q + q''(q) / w^2`` (the load depends weakly on ``q``
-    through the incidence shift), in the steady air of ``env`` (its turbulence is not
-    read: the equilibrium is that of the mean load).  ``w`` is each mode's stiffness in
-    the state ``y``, ``w_n sqrt(qbar / qbar_ref)`` at the canopy's dynamic pressure
-    (:func:`oscillators`): with ``w_n`` alone the iteration contracts only by
-    ``1 - qbar / qbar_ref`` per step, which left a start under a settled canopy
-    (``qbar`` a tenth of the ejection's) at 44 % of its equilibrium after the 8 steps,
-    and diverges above twice the reference pressure.  Modes without stiffness (no air)
-    keep their displacement.
+    through the incidence shift), in the air of ``env`` without its turbulence (the
+    equilibrium is that of the mean load; a discrete gust active at ``t`` is in it).
+    ``w`` is each mode's stiffness in the state ``y``, ``w_n sqrt(qbar / qbar_ref)`` at
+    the canopy's dynamic pressure (:func:`oscillators`): with ``w_n`` alone the
+    iteration contracts only by ``1 - qbar / qbar_ref`` per step, which left a start
+    under a settled canopy (``qbar`` a tenth of the ejection's) at 44 % of its
+    equilibrium after the 8 steps, and diverges above twice the reference pressure.
+    Modes without stiffness (no air) keep their displacement.
     """
     steady = env._replace(turb_t0=0.0, turb_dt=1.0, turbulence=np.zeros((1, 3)))
     _settle_modes(float(t), y, p, steady, int(iterations))

@@ -47,7 +47,9 @@ seconds of history.
 Reproducible: the observation errors of analysis ``i`` (from 1) are drawn from the seed
 ``(seed, 2, i)``, the start's errors from ``(seed, 2, 0, r + 1)`` after ``r`` restarts
 (a last word that is not zero: numpy pads a shorter seed with zeros, so ``(seed, 2, 0,
-0)`` would be update 2's ``(seed, 2)``); the stream and the seed fix every member.
+0)`` would be update 2's ``(seed, 2)``), a failed member's new start from ``(seed, 2,
+i, 1, m)`` with ``m`` the members re-drawn before; the stream and the seed fix every
+member.
 
 References
 ----------
@@ -223,8 +225,10 @@ class EnsembleFilter:
         estimate's time) start again from ``est``, as at the first estimate, with their own
         parameters and prior air; the analysis then pulls them in with the others."""
         p = self.pred
+        # (seed, 2, i, 1, m): i the next analysis, m the members re-drawn before
+        seed = [p.settings.seed, SEED_STREAM, self.analyses + 1, 1, self.redrawn]
         self.redrawn += int(failed.size)
-        rng = np.random.default_rng([p.settings.seed, SEED_STREAM, self.analyses + 1, 1])
+        rng = np.random.default_rng(seed)
         normals = rng.standard_normal((failed.size, N_NORMALS))
         s = draw_starts(
             est, self.spec, self.params[failed], p.pool.envs.take(failed), normals,

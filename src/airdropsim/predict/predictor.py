@@ -16,7 +16,7 @@ by it (``assimilate=False`` keeps them).  Each update
 2. takes members of the sample pool (``predict/pool.py``) in an order drawn for the
    update and draws their start from the estimate (``predict/start.py``); with canopy
    stages, under the stage the stream is in (``predict/stages.py``: each member's
-   own canopy of that stage, its runs flying only the stages still ahead);
+   parameters of that stage, its runs flying only the stages still ahead);
 3. flies them on the compiled batch engine through the end point's phases of the Monte
    Carlo (``analysis.montecarlo.samples.plan_for``: the release watch, the mechanism
    delay, the folded fall or the wing deployment and pull-up), started at the estimate's
@@ -52,7 +52,7 @@ import numpy as np
 
 from airdropsim.analysis.montecarlo.samples import END_POINTS, plan_for, sample_rows
 from airdropsim.integrate.engines import engine_for
-from airdropsim.integrate.plan import Watch
+from airdropsim.integrate.plan import Trigger, Watch
 from airdropsim.integrate.runner import run_plan
 from airdropsim.integrate.stage_events import opened_stage_params
 from airdropsim.models.air import turbulence_settings
@@ -80,6 +80,9 @@ BATCH_MARGIN = 1.5
 RESERVE_FACTOR = 2.0
 #: The reserve before any summary was timed, s.
 FIRST_RESERVE = 0.01
+#: Run categories of a sample still watching at the horizon (the release criteria, a
+#: canopy stage's trigger): undecided, its release later than the horizon.
+UNDECIDED = ("no_release", "no_stage")
 
 
 class Predictor:
@@ -186,9 +189,19 @@ class Predictor:
         TelemetryError
             If ``est`` is not later than the previous estimate.
         """
+        self._observe(self._on_scenario_clock(est))
+
+    def _on_scenario_clock(self, est: Estimate) -> Estimate:
+        """``est`` on the scenario's clock: its time less ``settings.time_origin``."""
+        origin = self.settings.time_origin
+        return est if origin == 0.0 else replace(est, t=est.t - origin)
+
+    def _observe(self, est: Estimate) -> None:
         if self._t and not est.t > self._t[-1]:
+            origin = self.settings.time_origin
             raise TelemetryError(
-                f"estimate at t = {est.t:.6g} s does not follow t = {self._t[-1]:.6g} s"
+                f"estimate at t = {est.t + origin:.6g} s does not follow "
+                f"t = {self._t[-1] + origin:.6g} s"
             )
         self._t.append(est.t)
         self._v.append(np.asarray(est.velocity, dtype=float))
@@ -206,7 +219,8 @@ class Predictor:
             If ``est`` is not later than the previous estimate.
         """
         start = time.perf_counter()
-        self.observe(est)
+        est = self._on_scenario_clock(est)
+        self._observe(est)
         st = self.settings
         u = self.updates
         self.updates += 1
@@ -238,11 +252,15 @@ class Predictor:
         censored = np.concatenate([f.censored for f in flown])
         stats = summarise(rows, censored, est.t, float(est.position[1]), self.floor, st)
         mean_wind = np.concatenate([f.wind for f in flown]).mean(axis=0)
+        origin = st.time_origin
+        if origin != 0.0:  # back on the stream's clock
+            for key in ("release_t", "release_t_lo", "release_t_hi", "horizon"):
+                stats[key] = stats[key] + origin
         latency = time.perf_counter() - start
         self._reserve = RESERVE_FACTOR * (latency - (t_sum - start))
         return Prediction(
             update=u,
-            t=est.t,
+            t=est.t + origin,
             height=float(est.position[1]),
             wind_x=float(mean_wind[0]),
             wind_z=float(mean_wind[2]),
@@ -257,8 +275,10 @@ class Predictor:
     def params(self, members: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The pool ``members``' parameters under the stream's canopy stage at ``t``,
         and the seconds of that stage's filling each has left (``predict/stages.py``):
-        each member's own dispersed canopy, its filling from the stage's trigger at the
-        member's own airspeed then (its wind); the pool's parameters without stages."""
+        each member's own parameters of the stage (``models.stages.stage_params`` of its
+        scenario: a stage's own ``drag_area`` is not dispersed, what it takes from
+        ``[parachute]`` is), its filling from the stage's trigger at the member's own
+        airspeed then (against its prior wind); the pool's parameters without stages."""
         return self.params_under(members, None if self.stages is None else self.stages.current, t)
 
     def params_under(self, members: np.ndarray, opening, t: float):
@@ -321,8 +341,10 @@ class Predictor:
         scenarios = [self.pool.scenarios[k] for k in members]
         with np.errstate(all="ignore"):
             run = run_plan(plan, scenarios, self.spec.name, self.engine, envs=starts.envs)
+        # undecided: still watching for the release, or for a canopy stage's trigger,
+        # at the horizon
         censored = np.array(
-            [run.category[j] == "no_release" and "ground_impact" not in run.events[j]
+            [run.category[j] in UNDECIDED and "ground_impact" not in run.events[j]
              for j in range(run.n)]
         )  # fmt: skip
         return _Flown(sample_rows(run, self.settings.end_point), censored, starts.wind)
@@ -363,10 +385,11 @@ def _source(settled: np.ndarray | None) -> str:
 
 
 def _watch_until(plan, horizon: float) -> tuple:
-    """The plan's phases with the release watch ending at ``horizon`` at the latest."""
+    """The plan's phases with the release watch, and the canopy stages' triggers before
+    it, ending at ``horizon`` at the latest."""
     phases = []
     for ph in plan.phases:
-        if ph.name == "descent" and isinstance(ph.stop, Watch):
+        if ph.name == "descent" and isinstance(ph.stop, Watch | Trigger):
             first = ph.stop.horizon
 
             def until(run, idx, first=first):

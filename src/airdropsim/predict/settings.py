@@ -88,11 +88,17 @@ class PredictorSettings:
         1-sigma used when an estimate does not state its own (ground axes; m, m/s, rad
         about the ground axes, rad/s about the body axes): the stated figures of the
         telemetry noise model (docs/prediction.md, The noise model).
+    time_origin : float
+        The scenario's t = 0 (the ``[deployment]`` state, or the ejection of a mission)
+        on the stream's clock, s.  The predictor works on the scenario's clock, ``t -
+        time_origin`` (the inflation schedule, the turbulence tables and the run's time
+        limit ``integrator.t_end`` are on it), and reports its times on the stream's.
+        0 for the simulator's telemetry; a flight controller's clock (time since boot)
+        needs the logged time of the deployment.
     line_stretch_time : float
-        Line stretch (the first canopy stage's opening) on the stream's clock, s: the
-        origin of ``time`` stage triggers (``predict/stages.py``).  0 for the
-        simulator's descent telemetry, whose clock starts at the deployment; a flight
-        controller's clock (time since boot) needs the logged time.
+        Line stretch (the first canopy stage's opening) on the scenario's clock, s: the
+        origin of ``time`` stage triggers (``predict/stages.py``).  0 for a descent from
+        the deployment; the line stretch's time for a mission from the ejection.
     threads : int or None
         Threads of the compiled engine (None: numba's default, all cores).
     """
@@ -124,6 +130,7 @@ class PredictorSettings:
         math.radians(0.5),
     )
     rate_sigma: tuple[float, float, float] = (math.radians(0.14),) * 3
+    time_origin: float = 0.0
     line_stretch_time: float = 0.0
     threads: int | None = None
 
@@ -160,6 +167,8 @@ class PredictorSettings:
             raise bad("correlated_sigma_factor", "must be a finite number >= 1", f)
         if not (math.isfinite(self.horizon) and self.horizon > 0):
             raise bad("horizon", "must be a positive number of seconds", self.horizon)
+        if not math.isfinite(self.time_origin):
+            raise bad("time_origin", "must be a finite time in s", self.time_origin)
         if not math.isfinite(self.line_stretch_time):
             raise bad("line_stretch_time", "must be a finite time in s", self.line_stretch_time)
         for name in ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma"):

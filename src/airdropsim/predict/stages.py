@@ -6,23 +6,23 @@ stream, in list order, each stage's trigger watched once the stage before is ful
 (as the simulation does, ``integrate/stage_events.py``):
 
 * ``time``: ``trigger_value`` s after line stretch, at ``line_stretch_time`` on the
-  stream's clock (``PredictorSettings.line_stretch_time``; 0 for the simulator's
-  descent telemetry, whose clock starts at the deployment);
+  scenario's clock (``PredictorSettings.line_stretch_time``: 0 for a descent from the
+  deployment; the estimates come on that clock, ``PredictorSettings.time_origin``);
 * ``disreef``: ``trigger_value`` s after the stage before fired;
-* ``height``: the first estimate at or below ``trigger_value`` m above ground;
-* ``descent_rate``: the first estimate whose measured descent rate (``-v_y``, ground
-  axes) is at or below ``trigger_value`` m/s.
+* ``height``: when the measured height falls to ``trigger_value`` m above ground;
+* ``descent_rate``: when the measured descent rate (``-v_y``, ground axes) falls to
+  ``trigger_value`` m/s.
 
 The stream is taken to start under the open first stage (the predictor's samples start
 from it fully open, as the simulator's descent does from its deployment state).  A
-trigger on the state is found on the stream's samples: at 10 Hz it fires up
-to 0.1 s after the crossing (the time of the estimate that first meets it).  The
-filling time that arms the next stage is the nominal scenario's at the measured ground
-speed less the mean prior steady wind of the predictor's samples (the airspeed the stage
-opened at).
+trigger on the state fires at the estimate that first meets it, at the crossing's time
+interpolated linearly from the estimate before (the simulation locates it on its dense
+output; a stage armed after the crossing fires when armed).  The filling time that
+arms the next stage is the nominal scenario's at the measured ground speed less the
+mean prior steady wind of the predictor's samples (the airspeed the stage opened at).
 
 A prediction then starts its samples under the stage found, each with its own
-dispersed canopy (``integrate.stage_events.opened_stage_params``), and their runs fly
+parameters of it (``integrate.stage_events.opened_stage_params``), and their runs fly
 only the stages still ahead (``stage_opened``).
 """
 
@@ -60,7 +60,7 @@ class StageTracker:
     scenario : Scenario
         The flight's nominal scenario (its stage list and inflation).
     line_stretch_time : float
-        Line stretch (stage 0's opening) on the stream's clock, s.
+        Line stretch (stage 0's opening) on the estimates' clock, s.
     wind : ndarray (3,)
         The steady wind the airspeed at a trigger is taken against, ground axes, m/s.
     """
@@ -70,6 +70,7 @@ class StageTracker:
         self.count = stage_count(scenario)
         self.line_stretch_time = float(line_stretch_time)
         self.wind = np.asarray(wind, dtype=float)
+        self._last: Estimate | None = None
         self.openings: list[StageOpening] = []
 
     @property
@@ -84,6 +85,10 @@ class StageTracker:
 
     def observe(self, est: Estimate) -> None:
         """Fire every stage whose trigger the estimate ``est`` meets, in order."""
+        self._fire(est)
+        self._last = est
+
+    def _fire(self, est: Estimate) -> None:
         if not self.openings:
             # stage 0 opened at line stretch and is open when the stream starts (the
             # predictor's samples start under the open first stage, as a descent does)
@@ -106,14 +111,28 @@ class StageTracker:
         elif st.trigger == "disreef":
             at = before.t + st.trigger_value
         elif st.trigger == "height":
-            at = est.t if float(est.position[1]) <= st.trigger_value else None
+            at = self._crossing(est, st.trigger_value, lambda e: float(e.position[1]))
         elif st.trigger == "descent_rate":
-            at = est.t if -float(est.velocity[1]) <= st.trigger_value else None
+            at = self._crossing(est, st.trigger_value, lambda e: -float(e.velocity[1]))
         else:  # line_stretch: a later stage with it opens with the stage before
             at = before.t
         if at is None or at > est.t:
             return None
         return max(at, before.t + before.fill_time)
+
+    def _crossing(self, est: Estimate, value: float, signal) -> float | None:
+        """When ``signal`` fell to ``value``: None while above it at ``est``; else
+        interpolated linearly between the previous estimate and ``est``, or the previous
+        estimate's time when it held there already (the trigger was armed since)."""
+        now = signal(est)
+        if now > value:
+            return None
+        if self._last is None:
+            return est.t
+        before = signal(self._last)
+        if before <= value:
+            return self._last.t
+        return self._last.t + (before - value) / (before - now) * (est.t - self._last.t)
 
     def _opening(self, k: int, t: float, est: Estimate) -> StageOpening:
         s = self.scenario
