@@ -124,3 +124,22 @@ def test_predict_replays_a_staged_scenario_from_the_command_line(flight, tmp_pat
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     assert (tmp_path / "p" / "predictions.csv").is_file()
+
+
+def test_a_stage_beyond_the_horizon_leaves_the_samples_undecided():
+    """The main opens at 250 m, about 14 s after line stretch under the reefed canopy:
+    from an estimate at 1.2 s its trigger lies beyond the 10-s horizon, so every sample
+    is undecided (its release is later than the horizon), not released at 14.7 s past
+    it as when only the release watch was capped."""
+    d = Scenario().to_dict()
+    d["parachute"]["stages"] = [
+        {"name": "reefed", "drag_area": 0.3},
+        {"name": "main", "trigger": "height", "trigger_value": 250.0, "drag_area": 0.6676},
+    ]
+    s = validate(d)
+    est = simulated_telemetry(simulate(s, "multibody").columns, 10.0, seed=3).estimates
+    pred, out = replay(s, est, (1.2,), assimilate=False)
+    p = out[1.2]
+    assert p.horizon == pytest.approx(11.2, abs=1e-9)
+    assert p.undecided == p.samples == 16 and p.released == 0 and p.failed == 0
+    assert p.release_t == np.inf and p.recommendation == "wait"
