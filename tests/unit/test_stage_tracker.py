@@ -84,18 +84,7 @@ def test_a_descent_rate_trigger_fires_when_the_measured_rate_falls_to_it():
     assert late.openings[1].t == pytest.approx(4.975, abs=1e-9)
 
 
-def test_a_height_crossed_while_the_stage_before_filled_fires_when_it_is_open():
-    s = staged(
-        {"name": "middle", "trigger": "disreef", "trigger_value": 1.0, "drag_area": 0.45,
-         "fill_time": 2.0},
-        {"name": "main", "trigger": "height", "trigger_value": 470.0, "drag_area": 0.6676},
-    )  # fmt: skip
-    tracker, _ = track(s, stream(60))
-    # 470 m at t = 2.0 s, while the middle stage fills from 1 to 3 s: the main at 3 s
-    assert [o.t for o in tracker.openings] == pytest.approx([0.0, 1.0, 3.0], abs=1e-9)
-
-
-def test_a_timed_trigger_counts_from_line_stretch_on_the_streams_clock():
+def test_a_timed_trigger_counts_from_line_stretch():
     s = staged({"name": "main", "trigger": "time", "trigger_value": 2.0, "drag_area": 0.6676})
     tracker, _ = track(s, stream(40, t0=100.0), line_stretch_time=100.5)
     assert tracker.openings[1].t == pytest.approx(102.5, abs=1e-9)
@@ -104,15 +93,25 @@ def test_a_timed_trigger_counts_from_line_stretch_on_the_streams_clock():
     assert early.openings[1].t == pytest.approx(2.0, abs=1e-9) and seen[0] == 1
 
 
-def test_a_stage_waits_for_the_stage_before_to_fill():
-    s = staged(
-        {"name": "middle", "trigger": "disreef", "trigger_value": 1.0, "drag_area": 0.45,
-         "fill_time": 2.0},
+#: A middle stage 1 s after line stretch that fills for 2 s: the next is armed at 3 s.
+MIDDLE = {"name": "middle", "trigger": "disreef", "trigger_value": 1.0, "drag_area": 0.45,
+          "fill_time": 2.0}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "last",
+    [
+        # due 0.5 s after the middle stage fired (1.5 s), not before it is open
         {"name": "full", "trigger": "disreef", "trigger_value": 0.5, "drag_area": 0.6676},
-    )  # fmt: skip
-    tracker, seen = track(s, stream(60))
+        # 470 m crossed at 2.0 s, while the middle stage fills
+        {"name": "main", "trigger": "height", "trigger_value": 470.0, "drag_area": 0.6676},
+    ],
+    ids=["disreef", "height"],
+)
+def test_a_stage_due_while_the_stage_before_fills_fires_when_it_is_open(last):
+    tracker, seen = track(staged(MIDDLE, last), stream(60))
     t = [o.t for o in tracker.openings]
-    assert t == pytest.approx([0.0, 1.0, 3.0], abs=1e-9)  # 1 + 2 s of filling, not 1.5
+    assert t == pytest.approx([0.0, 1.0, 3.0], abs=1e-9)  # 1 + 2 s of filling
     assert seen[29] == 1 and seen[30] == 2
 
 

@@ -160,14 +160,9 @@ class EnsembleFilter:
     # ------------------------------------------------------------------ the parts
     def _start(self, est: Estimate) -> None:
         p = self.pred
-        rng = np.random.default_rng([p.settings.seed, SEED_STREAM, 0, self.restarts + 1])
-        normals = rng.standard_normal((self.size, N_NORMALS))
         self.params = p.params(self.members, est.t)[0]
         self.stage = 0 if p.stages is None else p.stages.index
-        s = draw_starts(
-            est, self.spec, self.params, p.pool.envs.take(self.members), normals, p.settings,
-            None, None, p.prior_wind_cov, p.gust_sigma,
-        )  # fmt: skip
+        s = self._drawn(est, self.members, [0, self.restarts + 1])
         self.y, self.envs, self.t = s.y, s.envs, est.t
         self.correction = AirCorrection(self.envs, self.tau)
         self.correction.t = est.t
@@ -224,20 +219,24 @@ class EnsembleFilter:
         """The ``failed`` members (ground contact, a numerical failure: no state at the
         estimate's time) start again from ``est``, as at the first estimate, with their own
         parameters and prior air; the analysis then pulls them in with the others."""
-        p = self.pred
         # (seed, 2, i, 1, m): i the next analysis, m the members re-drawn before
-        seed = [p.settings.seed, SEED_STREAM, self.analyses + 1, 1, self.redrawn]
+        s = self._drawn(est, failed, [self.analyses + 1, 1, self.redrawn])
         self.redrawn += int(failed.size)
-        rng = np.random.default_rng(seed)
-        normals = rng.standard_normal((failed.size, N_NORMALS))
-        s = draw_starts(
-            est, self.spec, self.params[failed], p.pool.envs.take(failed), normals,
-            p.settings, None, None, p.prior_wind_cov, p.gust_sigma,
-        )  # fmt: skip
         self.y[failed] = s.y
         for mine, prior in zip(self.envs, s.envs, strict=True):
             mine[failed] = prior
         self.correction.forget(failed)
+
+    def _drawn(self, est: Estimate, members: np.ndarray, stream: list[int]) -> SampleStarts:
+        """The ``members``' starts from ``est`` as at the first estimate (their own
+        parameters and prior air), their normals drawn from ``(seed, 2, *stream)``."""
+        p = self.pred
+        rng = np.random.default_rng([p.settings.seed, SEED_STREAM, *stream])
+        normals = rng.standard_normal((len(members), N_NORMALS))
+        return draw_starts(
+            est, self.spec, self.params[members], p.pool.envs.take(members), normals,
+            p.settings, None, None, p.prior_wind_cov, p.gust_sigma,
+        )  # fmt: skip
 
     def _observed(self, est: Estimate):
         """Each member's observables ``h`` (n, k) and the measured values ``m`` (k,)
