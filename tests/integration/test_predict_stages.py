@@ -143,3 +143,20 @@ def test_a_stage_beyond_the_horizon_leaves_the_samples_undecided():
     assert p.horizon == pytest.approx(11.2, abs=1e-9)
     assert p.undecided == p.samples == 16 and p.released == 0 and p.failed == 0
     assert p.release_t == np.inf and p.recommendation == "wait"
+
+
+def test_each_sample_flies_its_own_dispersed_stage(flight):
+    """With ``parachute.stages[1].drag_area`` dispersed, the samples under the full
+    canopy each fly their own drawn area (the pool's sample scenarios), not the nominal
+    one the stream's stage was found with."""
+    s, _, est = flight
+    d = s.to_dict()
+    d["dispersion"] = {"parachute.stages[1].drag_area": "normal(sd=0.05)"}
+    pred, out = replay(validate(d), est, (DISREEF + 1.0,), assimilate=False)
+    members = np.arange(8)
+    params, _ = pred.params(members, DISREEF + 1.0)
+    area = params[:, L.P_CH_AREA] * params[:, L.P_CH_CD0]
+    drawn = [pred.pool.scenarios[m].parachute.stages[1].drag_area for m in members]
+    assert area == pytest.approx(drawn, rel=1e-12)
+    assert np.ptp(drawn) > 0.02  # eight different canopies
+    assert out[DISREEF + 1.0].failed == 0

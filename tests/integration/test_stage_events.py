@@ -127,3 +127,35 @@ def test_a_stage_trigger_out_of_order_is_one_line_and_exit_2(tmp_path):
     err = r.stderr.strip()
     assert "\n" not in err and "Traceback" not in err
     assert "parachute.stages" in err and "stages[2] is out of order" in err
+
+
+def test_a_dispersed_stage_drag_area_sets_each_samples_descent_rate():
+    """``parachute.stages[1].drag_area`` dispersed (sd 12 %): each campaign sample flies
+    its own full canopy, so its descent rate at the release is its own terminal velocity
+    sqrt(2 m g / (rho C_D S)) under the drawn area.  Tolerance 4 %: the criteria release
+    while the system still settles (1-2.5 % above terminal here), against a spread of the
+    terminal velocities of about +-15 % over the draws; if the samples all flew the
+    nominal stage, the drawn areas would miss their descent rates by up to that much."""
+    from airdropsim.analysis.montecarlo.chunks import sample_scenarios
+    from airdropsim.analysis.montecarlo.samples import simulate_samples
+    from airdropsim.models import pointmass
+    from airdropsim.physics.atmosphere import isa_density
+
+    d = Scenario().to_dict()
+    d["parachute"]["stages"] = [
+        {"name": "reefed", "drag_area": 0.3},
+        {"name": "full", "trigger": "disreef", "trigger_value": 3.0, "drag_area": 0.6676},
+    ]
+    d["dispersion"] = {"parachute.stages[1].drag_area": "normal(sd=0.08)"}
+    draws, scenarios, reasons = sample_scenarios(validate(d), 5, range(16))
+    assert not any(reasons)
+    rows = simulate_samples(scenarios, end_point="folded_fall", threads=1)
+    terminal = []
+    for s, row, drawn in zip(scenarios, rows, draws, strict=True):
+        assert s.parachute.stages[1].drag_area == drawn[0]
+        p = stage_params(s, 1)
+        rho = float(isa_density(row["release_y"] + s.atmosphere.ground_elevation))
+        v = np.sqrt(2.0 * p[L.P_M_TOTAL] * p[L.P_GRAVITY] / (rho * pointmass.drag_area(p)))
+        assert row["release_descent_rate"] == pytest.approx(v, rel=0.04), (drawn, row)
+        terminal.append(v)
+    assert max(terminal) / min(terminal) > 1.2  # the draws reached the physics

@@ -134,6 +134,11 @@ def test_a_smaller_next_stage_opens_at_once():
         ([{}, {"trigger": "disreef", "trigger_value": 1, "diameter": 2}], "leave diameter"),
         ([{}, {"trigger": "time", "trigger_value": 1, "mass": 9.0}], "take more than the UAV"),
         ([{"trigger": "parachute"}], "parachute.stages"),
+        # a field of one stage is named where it is, the element in its place
+        (
+            [{}, {"trigger": "time", "trigger_value": 1, "drag_area": -1}],
+            "parachute.stages[1].drag_area: Input should be greater than or equal to 0",
+        ),
     ],
 )
 def test_bad_stages_are_one_line_errors(stages, fragment):

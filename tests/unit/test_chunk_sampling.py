@@ -142,3 +142,61 @@ def test_two_broken_keys_give_the_same_joined_reason():
     spec = '"wind.speed" = "normal(0.0, 1.0)", "deployment.pitch" = "normal(80, 10)"'
     reasons = _agree([f"dispersion={{{spec}}}"])
     assert any("; " in r for r in reasons)  # both bounds broken at once in some samples
+
+
+# Staged canopies: a field of one table in the ``parachute.stages`` list.  The list's
+# own rule (stages in trigger order) sees the dispersed element, and each sample's other
+# stages are the base's.
+STAGES = (
+    'parachute.stages=[{name="reefed", drag_area=0.3}, '
+    '{name="early", trigger="time", trigger_value=2.0, drag_area=0.4}, '
+    '{name="full", trigger="time", trigger_value=2.5, drag_area=0.6676}]'
+)
+STAGE_RULES = {
+    "stage field bound": (
+        '"parachute.stages[1].drag_area" = "normal(0.1, 0.2)"',
+        "parachute.stages[1].drag_area: Input should be greater than or equal to 0",
+    ),
+    "list rule (order)": (
+        '"parachute.stages[2].trigger_value" = "normal(nominal, 0.5)"',
+        "parachute.stages: stages[2] is out of order",
+    ),
+}
+
+
+@pytest.mark.parametrize("rule", list(STAGE_RULES))
+def test_a_dispersed_stage_breaks_its_rules_as_full_validation_says(rule):
+    entry, fragment = STAGE_RULES[rule]
+    reasons = _agree([STAGES, f"dispersion={{{entry}}}"])
+    broken = [r for r in reasons if r]
+    assert broken and len(broken) < len(reasons)  # both sides of the rule were drawn
+    assert any(fragment in r for r in broken), broken[:3]
+
+
+def test_the_fast_path_runs_the_stage_list_rule_itself():
+    """A sample whose third stage fires before the second is refused by the fast path's
+    own build (the list's field validator), not only by the full validation after it."""
+    entry = STAGE_RULES["list rule (order)"][0]
+    sampler = ChunkSampler(reference_scenario([STAGES, f"dispersion={{{entry}}}"]))
+    draws = sampler.draw(3, range(100))
+    early = draws[draws[:, 0] <= 2.0]
+    assert len(early) and sampler.within_bounds(early).all()
+    for row in early:
+        with pytest.raises(ValueError, match="out of order"):
+            sampler._build(row)
+
+
+def test_each_stage_sample_carries_its_draws_and_shares_the_rest():
+    spec = (
+        '"parachute.stages[1].drag_area" = "normal(nominal, 0.02)", "uav.mass" = "normal(sd=0.1)"'
+    )
+    sampler = ChunkSampler(reference_scenario([STAGES, f"dispersion={{{spec}}}"]))
+    draws = sampler.draw(7, range(50))
+    scenarios, reasons = sampler.scenarios(draws)
+    assert not any(reasons)
+    base = sampler.base.parachute.stages
+    for row, sc in zip(draws, scenarios, strict=True):
+        stages = sc.parachute.stages
+        assert stages[1].drag_area == row[0] and sc.uav.mass == row[1]
+        assert stages[0] is base[0] and stages[2] is base[2]  # untouched tables shared
+        assert stages[1].trigger_value == base[1].trigger_value

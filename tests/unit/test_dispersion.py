@@ -112,6 +112,11 @@ def test_empty_dispersion_by_override():
         ('"uav.inertia" = "normal(nominal, 0.01)"', ["uav.inertia", "element"]),
         ('"uav.inertia[5]" = "normal(nominal, 0.01)"', ["uav.inertia[5]", "out of range"]),
         ('"uav" = "normal(1, 1)"', ["uav", "table"]),
+        ('"parachute.stages.drag_area" = "normal(1, 1)"', ["list of tables", "stages[0]"]),
+        ('"parachute.stages[0].drag_area" = "normal(1, 1)"', ["stages[0]", "out of range"]),
+        ('"parachute.stages[0]" = "normal(1, 1)"', ["parachute.stages[0]", "out of range"]),
+        ('"uav.mass[0].x" = "normal(1, 1)"', ["uav.mass", "not a list"]),
+        ('"parachute.stages[x].mass" = "normal(1, 1)"', ["not a dotted scenario key"]),
         ('"wind.speed" = 3.0', ["wind.speed", "distribution"]),
     ],
 )

@@ -6,6 +6,7 @@ A ``[dispersion]`` table of the scenario maps dotted scenario keys to distributi
     "deployment.horizontal_speed" = { dist = "normal", mean = "nominal", sd = 2.0 }
     "wind.speed" = "truncnormal(sd=0.5, lo=0, hi=60)"       # the same, written short
     "uav.inertia[1]" = "uniform(0.37, 0.40)"                 # one element of a tuple
+    "parachute.stages[1].drag_area" = "normal(sd=0.2)"       # a field of one list table
 
 Distributions (``mean`` is a number or ``"nominal"``, the deterministic scenario's value):
 
@@ -64,7 +65,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Collection
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, get_args
 
 from pydantic import BaseModel, ValidationError
 
@@ -124,7 +125,8 @@ _POSITIONAL = {
 }
 _CHOICES = "normal, uniform, truncnormal, circnormal or independent"
 _CALL = re.compile(r"^\s*([A-Za-z_]+)\s*\((.*)\)\s*$")
-_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*(\[\d+\])?$")
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?"
+_KEY = re.compile(rf"^{_NAME}(\.{_NAME})*$")
 
 
 def _parse_text(text: str) -> dict[str, Any]:
@@ -224,14 +226,40 @@ def parse_distribution(value: Any) -> Normal | Uniform | TruncNormal | CircNorma
 
 
 # ----------------------------------------------------------------------------- keys
-def _split_key(key: str) -> tuple[list[str], int | None]:
+def _split_key(key: str) -> tuple[list[str | int], int | None]:
+    """``(steps, index)`` of a dotted key: field names, each list element an int after
+    its list's name (``parachute.stages[1].drag_area`` -> ``["parachute", "stages", 1,
+    "drag_area"]``), and the element of a tuple-valued last field (or None)."""
     if not isinstance(key, str) or not _KEY.match(key):
-        raise ValueError(f"{key!r}: not a dotted scenario key (e.g. deployment.pitch)")
-    index = None
-    if key.endswith("]"):
-        key, raw = key[:-1].split("[")
-        index = int(raw)
-    return key.split("."), index
+        raise ValueError(
+            f"{key!r}: not a dotted scenario key (e.g. deployment.pitch, uav.inertia[1] or "
+            "parachute.stages[1].drag_area)"
+        )
+    steps: list[str | int] = []
+    for word in key.split("."):
+        name, _, raw = word.partition("[")
+        steps.append(name)
+        if raw:
+            steps.append(int(raw[:-1]))
+    index = steps.pop() if isinstance(steps[-1], int) else None
+    return steps, index
+
+
+def _path_text(steps: list[str | int]) -> str:
+    """The dotted text of ``steps`` (:func:`_split_key`'s), list elements as ``[i]``."""
+    return "".join(f"[{s}]" if isinstance(s, int) else f".{s}" for s in steps).lstrip(".")
+
+
+def _holds_tables(owner: Any, name: Any, node: Any) -> bool:
+    """Whether ``node``, field ``name`` of table ``owner``, is a list of tables."""
+    if not isinstance(node, list | tuple):
+        return False
+    if node:
+        return isinstance(node[0], BaseModel | dict)
+    if not isinstance(owner, BaseModel):
+        return False
+    args = get_args(type(owner).model_fields[name].annotation)
+    return any(isinstance(a, type) and issubclass(a, BaseModel) for a in args)
 
 
 def resolve_key(root: Any, key: str, *, seed: bool = False) -> float:
@@ -246,31 +274,46 @@ def resolve_key(root: Any, key: str, *, seed: bool = False) -> float:
         what = "[integrator] settings are shared by a batch" if parts[0] == "integrator" else ""
         raise ValueError(f"{key}: cannot be dispersed{' (' + what + ')' if what else ''}")
     node: Any = root
+    owner: Any = None  # the table ``node`` was read from (a list of tables' owner)
     for i, part in enumerate(parts):
-        if isinstance(node, dict):
-            if part not in node:
+        here = _path_text(parts[: i + 1])
+        if isinstance(part, int):
+            if not isinstance(node, list | tuple):
+                owner_text = _path_text(parts[:i])
+                raise ValueError(f"{key}: {owner_text} is not a list, it takes no [index]")
+            if part >= len(node):
                 raise ValueError(
-                    f"{key}: unknown dispersed key ({'.'.join(parts[: i + 1])} is not in the "
-                    "scenario; see 'airdropsim example')"
+                    f"{key}: index {part} out of range ({_path_text(parts[:i])} has {len(node)})"
                 )
             node = node[part]
-        elif isinstance(node, BaseModel):
-            if part not in type(node).model_fields:
+            if not isinstance(node, BaseModel | dict):
+                raise ValueError(f"{key}: {here} is a value, not a table")
+        elif isinstance(node, dict | BaseModel):
+            names = node if isinstance(node, dict) else type(node).model_fields
+            if part not in names:
                 raise ValueError(
-                    f"{key}: unknown dispersed key ({'.'.join(parts[: i + 1])} is not in the "
-                    "scenario; see 'airdropsim example')"
+                    f"{key}: unknown dispersed key ({here} is not in the scenario; see "
+                    "'airdropsim example')"
                 )
-            node = getattr(node, part)
+            owner = node
+            node = node[part] if isinstance(node, dict) else getattr(node, part)
+        elif _holds_tables(owner, parts[i - 1], node):
+            raise ValueError(
+                f"{key}: {_path_text(parts[:i])} is a list of tables; name one, e.g. "
+                f"{_path_text(parts[:i])}[0].{part}"
+            )
         else:
-            raise ValueError(f"{key}: {'.'.join(parts[:i])} is a value, not a table")
+            raise ValueError(f"{key}: {_path_text(parts[:i])} is a value, not a table")
     if isinstance(node, BaseModel | dict):
         raise ValueError(f"{key}: is a table, not a parameter")
     if index is not None:
         if not isinstance(node, tuple | list):
-            raise ValueError(f"{key}: {'.'.join(parts)} is not a list, it takes no [index]")
+            raise ValueError(f"{key}: {_path_text(parts)} is not a list, it takes no [index]")
         if index >= len(node):
             raise ValueError(f"{key}: index {index} out of range (length {len(node)})")
         node = node[index]
+        if isinstance(node, BaseModel | dict):
+            raise ValueError(f"{key}: is a table, not a parameter")
     elif isinstance(node, tuple | list):
         raise ValueError(f"{key}: is a list; disperse one element, e.g. {key}[0]")
     is_seed = isinstance(node, int) and not isinstance(node, bool) and parts[-1].endswith("seed")
@@ -294,7 +337,10 @@ def _unit(root: Any, key: str) -> str | None:
     parts, _ = _split_key(key)
     node = root
     for part in parts[:-1]:
-        node = node[part] if isinstance(node, dict) else getattr(node, part)
+        if isinstance(part, int) or isinstance(node, dict):
+            node = node[part]
+        else:
+            node = getattr(node, part)
     field = type(node).model_fields.get(parts[-1]) if isinstance(node, BaseModel) else None
     extra = field.json_schema_extra if field is not None else None
     return extra.get("unit") if isinstance(extra, dict) else None
@@ -320,7 +366,7 @@ def validate_dispersion(
         except ValueError as err:
             raise ValueError(f"{key}: {err}") from None
         if fields is not None:
-            head = key.split(".", 1)[0]
+            head = _split_key(key)[0][0]
             if head not in tables or head in fields:
                 resolve_key(fields, key, seed=isinstance(dist, Independent))
                 if isinstance(dist, CircNormal) and _unit(fields, key) != "deg":
@@ -419,8 +465,9 @@ def apply_draws(data: dict[str, Any], draws: dict[str, float]) -> dict[str, Any]
         node = out
         for i, part in enumerate(parts[:-1]):
             path = tuple(parts[: i + 1])
-            if path not in copied:
-                node[part] = dict(node[part])
+            if path not in copied:  # a table (dict) or a list of tables
+                child = node[part]
+                node[part] = list(child) if isinstance(child, list | tuple) else dict(child)
                 copied.add(path)
             node = node[part]
         if index is None:

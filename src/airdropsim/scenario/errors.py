@@ -23,10 +23,8 @@ class ScenarioError(ValueError):
 
 def _describe(error: dict) -> str:
     """``dotted.key: rule`` of one pydantic error."""
-    loc = ".".join(str(p) for p in error["loc"] if not isinstance(p, int)) or "scenario"
-    index = [p for p in error["loc"] if isinstance(p, int)]
-    if index:
-        loc += f"[{index[0]}]"
+    loc = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in error["loc"])
+    loc = loc.lstrip(".") or "scenario"  # a list's element in place: stages[1].drag_area
     kind = error["type"]
     msg = error["msg"]
     if kind == "extra_forbidden":

@@ -13,7 +13,8 @@ three cheaper steps:
 3. a sample within its bounds is built from the base with ``model_copy(update=...)`` on
    the tables on its keys' paths (the others are shared with the base), and the
    schema's own cross-field rules that can see a drawn value are run on it: the
-   ``after`` field validators of the dispersed fields and the ``after`` model
+   ``after`` field validators of the dispersed fields (and of a list field whose
+   element tables hold one, ``parachute.stages``) and the ``after`` model
    validators of every table on a dispersed key's path, up to the whole scenario
    (found from the models' pydantic decorators, so a rule added to the schema is run
    too).
@@ -70,8 +71,8 @@ class _Table:
     node: BaseModel  # the base scenario's table
     #: field -> [(column, element index or None)] of the draws written there
     columns: dict[str, list[tuple[int, int | None]]] = field(default_factory=dict)
-    #: field -> path of the child table on a dispersed key's path
-    children: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    #: field -> [(list element or None, path)] of the child tables on dispersed keys' paths
+    children: dict[str, list[tuple[int | None, tuple]]] = field(default_factory=dict)
     #: field -> its ``after`` field validators (one-argument calls, :func:`_rule`)
     field_rules: dict[str, list[Any]] = field(default_factory=dict)
     model_rules: list[Any] = field(default_factory=list)
@@ -116,14 +117,22 @@ class ChunkSampler:
 
     def _add_key(self, j: int, key: str) -> None:
         parts, index = _split_key(key)
-        node: BaseModel = self.base
+        node: Any = self.base
+        parent: tuple = ()  # the path of the table holding ``node``
         for i, part in enumerate(parts[:-1]):
             path = tuple(parts[: i + 1])
-            self._tables[path[:-1]].children[part] = path
-            node = getattr(node, part)
+            node = node[part] if isinstance(part, int) else getattr(node, part)
+            if not isinstance(node, BaseModel):
+                continue  # a list of tables: its element is the next step
             if path not in self._tables:
                 self._tables[path] = self._table(node)
-        table = self._tables[tuple(parts[:-1])]
+                name = path[len(parent)]
+                element = part if isinstance(part, int) else None
+                self._tables[parent].children.setdefault(name, []).append((element, path))
+                if element is not None:  # the list field's own rules see the new element
+                    self._add_rules(self._tables[parent], name)
+            parent = path
+        table = self._tables[parent]
         name = parts[-1]
         table.columns.setdefault(name, []).append((j, index))
         info = type(node).model_fields[name]
@@ -135,15 +144,20 @@ class ChunkSampler:
             self.full = True
         elif bounds:
             self._bounds.append((j, bounds))
-        if name not in table.field_rules:
-            rules = []
-            for dec in type(node).__pydantic_decorators__.field_validators.values():
-                if name in dec.info.fields or "*" in dec.info.fields:
-                    if dec.info.mode != "after":
-                        self.full = True
-                    info = SimpleNamespace(field_name=name, data=dict(node))
-                    rules.append(_rule(dec.func, info))
-            table.field_rules[name] = rules
+        self._add_rules(table, name)
+
+    def _add_rules(self, table: _Table, name: str) -> None:
+        """The ``after`` field validators of field ``name`` of ``table``, once."""
+        if name in table.field_rules:
+            return
+        rules = []
+        for dec in type(table.node).__pydantic_decorators__.field_validators.values():
+            if name in dec.info.fields or "*" in dec.info.fields:
+                if dec.info.mode != "after":
+                    self.full = True
+                info = SimpleNamespace(field_name=name, data=dict(table.node))
+                rules.append(_rule(dec.func, info))
+        table.field_rules[name] = rules
 
     # ---------------------------------------------------------------- a chunk
     def draw(self, seed: int, indices: Any) -> np.ndarray:
@@ -201,8 +215,16 @@ class ChunkSampler:
                 for rule in table.field_rules[name]:
                     value = rule(value)
                 update[name] = value
-            for name, child in table.children.items():
-                update[name] = built[child]
+            for name, kids in table.children.items():
+                if kids[0][0] is None:
+                    value = built[kids[0][1]]
+                else:  # tables in a list: the list with the rebuilt elements
+                    value = list(getattr(table.node, name))
+                    for element, child in kids:
+                        value[element] = built[child]
+                    for rule in table.field_rules[name]:
+                        value = rule(value)
+                update[name] = value
             model = table.node.model_copy(update=update)
             for rule in table.model_rules:
                 model = rule(model)
