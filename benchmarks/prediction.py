@@ -13,7 +13,9 @@ never release are skipped and counted.  Prints
 
 * the update latency (median, 99th percentile), the cost of an estimate observed
   without a prediction (the ensemble filter's step), the samples per update (median, range)
-  and the fraction of updates that met the deadline, with the load average;
+  and the fraction of updates that met the deadline, with the load average; the updates
+  whose canopy check found the canopy inconsistent (false alarms: the truth flights fly
+  the scenario's canopy);
 * at the update one second before each true release: the fraction of flights whose
   median predicted release time is within 0.3 s of the truth, the fraction whose 90 %
   interval contains it, and the fraction whose true end point (impact) lies inside
@@ -48,7 +50,7 @@ def main() -> None:
     args = ap.parse_args()
     base = reference_scenario(["wind.turbulence=moderate"])
     settings = PredictorSettings(seed=1, model=args.model, deadline=args.deadline_ms / 1000)
-    latency, samples, late, observe = [], [], [], []
+    latency, samples, late, observe, flagged = [], [], [], [], []
     within, covered, inside, content, skipped = [], [], [], [], 0
     load0 = os.getloadavg()
     start, cpu0 = time.perf_counter(), time.process_time()
@@ -73,6 +75,7 @@ def main() -> None:
             latency.append(p.latency)
             samples.append(p.samples)
             late.append(p.late)
+            flagged.append(not p.canopy_consistent)
             if i == check:
                 at = p
         if at is None:
@@ -103,6 +106,8 @@ def main() -> None:
               f"p99 {np.percentile(obs, 99):.1f} ms")  # fmt: skip
     print(f"samples per update: median {int(np.median(samples))}, {min(samples)}..{max(samples)}")
     print(f"deadline {args.deadline_ms:g} ms met: {1 - np.mean(late):.1%} of updates")
+    print(f"canopy check: inconsistent in {sum(flagged)} of {len(flagged)} updates (false "
+          "alarms: every truth flight flies the scenario's canopy)")  # fmt: skip
     at_floor = np.mean(np.array(samples) <= settings.min_samples)
     print(f"updates at the floor of {settings.min_samples} samples: {at_floor:.1%}")
     print(f"interval content at the checkpoint: median {np.median(content):.0%}")

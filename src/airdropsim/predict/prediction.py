@@ -129,6 +129,12 @@ class Prediction:
         ``"estimate"`` (the steady wind updated with both axes of the settled history),
         ``"estimate x"`` or ``"estimate z"`` (one settled axis) or ``"prior"`` (the
         scenario's wind and dispersion).
+    stage : str
+        The canopy stage the samples fly (its name; ``"stage 0"`` for a single canopy).
+    drag_area_measured, drag_area_expected : float
+        The system's drag area measured from the stream (NaN: not checked yet) and the
+        one of the stage flown, m^2 (``predict/canopy_check.py``); ``canopy_consistent``:
+        the two agree (an inconsistent canopy makes the advice ``wait``).
     recommendation, reason : str
         ``cut``, ``wait`` or ``abort``, and why.
     latency, deadline : float
@@ -161,6 +167,10 @@ class Prediction:
     wind_x: float
     wind_z: float
     wind_source: str
+    stage: str
+    drag_area_measured: float
+    drag_area_expected: float
+    canopy_consistent: bool
     recommendation: str
     reason: str
     latency: float
@@ -190,6 +200,7 @@ class Prediction:
         """The ``predictions.csv`` row."""
         out = asdict(self)
         out["late"] = int(self.late)
+        out["canopy_consistent"] = int(self.canopy_consistent)
         return out
 
 

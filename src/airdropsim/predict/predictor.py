@@ -28,7 +28,9 @@ by it (``assimilate=False`` keeps them).  Each update
    this update so far (before the first, the floor's call per sample), still fits in
    the deadline less the time kept for the summary (twice the last summary's), up to
    ``max_samples``;
-4. summarises them (``predict/prediction.py``): every prediction states its count.
+4. summarises them (``predict/prediction.py``): every prediction states its count;
+5. checks the canopy the samples fly against the drag area the stream measures
+   (``predict/canopy_check.py``): an inconsistent canopy makes the advice ``wait``.
 
 Reproducible: update ``u``'s sample ``k`` (its pool member and its normal draws) depends
 only on ``(seed, u, k)`` (and, with the filter, on the members the stream before it
@@ -44,6 +46,7 @@ already partly held before it is not credited (the reference scenario's dwell is
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 
@@ -55,11 +58,15 @@ from airdropsim.integrate.engines import engine_for
 from airdropsim.integrate.plan import Trigger, Watch
 from airdropsim.integrate.runner import run_plan
 from airdropsim.integrate.stage_events import opened_stage_params
+from airdropsim.models import layout as L
 from airdropsim.models.air import turbulence_settings
+from airdropsim.models.pointmass import drag_area
 from airdropsim.models.registry import MODELS, get_model
-from airdropsim.physics.environment import sample_environment, wind_velocity
+from airdropsim.models.stages import stage_count, stage_params
+from airdropsim.physics.environment import air_density, sample_environment, wind_velocity
 from airdropsim.physics.wind import W_FROM_HEADING, W_SPEED
 from airdropsim.predict.assimilate import EnsembleFilter
+from airdropsim.predict.canopy_check import CanopyCheck, advice, judge, measure_drag_area
 from airdropsim.predict.gust import gust_model
 from airdropsim.predict.pool import draw_pool
 from airdropsim.predict.prediction import Prediction, summarise
@@ -144,12 +151,21 @@ class Predictor:
         #: samples per batch after the floor: one per engine thread unless set
         self.batch = st.batch or (numba.get_num_threads() if st.threads is None else st.threads)
         self._reserve = FIRST_RESERVE
+        self._prior_wind = np.insert(prior.mean(axis=0), 1, 0.0)
         #: the canopy stage of the stream (``predict/stages.py``), or None without stages
         self.stages = (
-            StageTracker(scenario, st.line_stretch_time, np.insert(prior.mean(axis=0), 1, 0.0))
+            StageTracker(scenario, st.line_stretch_time, self._prior_wind)
             if scenario.parachute.stages else None
         )  # fmt: skip
         self._stage_params: dict[tuple[int, int], tuple[np.ndarray, float]] = {}
+        #: the canopy check (``predict/canopy_check.py``): each stage's drag area and name
+        self.canopy_areas = np.array(
+            [drag_area(stage_params(scenario, k)) for k in range(stage_count(scenario))]
+        )
+        self.canopy_names = [
+            st.name or f"stage {k}" for k, st in enumerate(scenario.parachute.stages)
+        ] or ["stage 0"]
+        self._check_gust = float(max(dryden.get(k, 0.0) for k in ("sigma_u", "sigma_v", "sigma_w")))
         #: the ensemble filter of the stream (``predict/assimilate.py``), or None
         self.filter = EnsembleFilter(self, st.ensemble_size) if st.assimilate else None
         #: the pool members an update may fly: the ensemble's, or the whole pool
@@ -251,6 +267,10 @@ class Predictor:
         rows = [r for f in flown for r in f.rows]
         censored = np.concatenate([f.censored for f in flown])
         stats = summarise(rows, censored, est.t, float(est.position[1]), self.floor, st)
+        check = self.canopy_check(est, wind)
+        stats["recommendation"], stats["reason"] = advice(
+            check, self.canopy_names, stats["recommendation"], stats["reason"]
+        )
         mean_wind = np.concatenate([f.wind for f in flown]).mean(axis=0)
         origin = st.time_origin
         if origin != 0.0:  # back on the stream's clock
@@ -265,11 +285,45 @@ class Predictor:
             wind_x=float(mean_wind[0]),
             wind_z=float(mean_wind[2]),
             wind_source="ensemble" if self.filter is not None else _source(wind[2]),
+            stage=self.canopy_names[check.flown],
+            drag_area_measured=check.measured,
+            drag_area_expected=check.expected,
+            canopy_consistent=check.consistent,
             latency=latency,
             deadline=st.deadline,
             late=latency > st.deadline,
             **stats,
         )
+
+    # ------------------------------------------------------------- the canopy check
+    def canopy_check(self, est: Estimate, wind) -> CanopyCheck:
+        """The stream's drag area against the stage flown (``predict/canopy_check.py``),
+        from the last ``canopy_window`` seconds once that stage is fully open for them;
+        ``wind`` is :meth:`wind`'s (its settled axes; the prior's mean and spread on the
+        others)."""
+        st = self.settings
+        flown, t_open = 0, st.line_stretch_time
+        if self.stages is not None and self.stages.current is not None:
+            opening = self.stages.current
+            flown, t_open = opening.index, opening.t + opening.fill_time
+        t = np.asarray(self._t)
+        start = est.t - st.canopy_window
+        inside = t > start - 1e-9
+        if start < t_open - 1e-9 or inside.sum() < 3 or not math.isfinite(st.canopy_sigmas):
+            return CanopyCheck.unchecked(self.canopy_areas[flown], flown)
+        mean, var = self._prior_wind.copy(), np.diag(self.prior_wind_cov).copy()
+        if wind[0] is not None:  # the settled axes of the estimate, the prior's otherwise
+            for i, axis in enumerate((0, 2)):
+                if wind[2][i]:
+                    mean[axis], var[i] = wind[0][axis], wind[1][i, i]
+        sigma_air = math.sqrt(self._check_gust**2 + float(var.sum()))
+        p = self.pool.params[0]
+        rho = air_density(sample_environment(self.pool.envs, 0), float(est.position[1]))
+        area, sigma = measure_drag_area(
+            t[inside], np.asarray(self._v)[inside], float(p[L.P_M_TOTAL]),
+            float(p[L.P_GRAVITY]), float(rho), mean, sigma_air,
+        )  # fmt: skip
+        return judge(area, sigma, self.canopy_areas, flown, st.canopy_sigmas)
 
     # ------------------------------------------------------------- canopy stages
     def params(self, members: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:

@@ -99,6 +99,13 @@ class PredictorSettings:
         Line stretch (the first canopy stage's opening) on the scenario's clock, s: the
         origin of ``time`` stage triggers (``predict/stages.py``).  0 for a descent from
         the deployment; the line stretch's time for a mission from the ejection.
+    canopy_window : float
+        Window of the canopy check, s (``predict/canopy_check.py``): the drag area
+        measured from the last this many seconds, once the stage flown is fully open
+        for the whole window.
+    canopy_sigmas : float
+        The canopy is inconsistent with the stream beyond this many standard deviations
+        of the measured ln(C_D S) (and another stage nearer); ``inf``: never.
     threads : int or None
         Threads of the compiled engine (None: numba's default, all cores).
     """
@@ -132,6 +139,8 @@ class PredictorSettings:
     rate_sigma: tuple[float, float, float] = (math.radians(0.14),) * 3
     time_origin: float = 0.0
     line_stretch_time: float = 0.0
+    canopy_window: float = 1.0
+    canopy_sigmas: float = 3.0
     threads: int | None = None
 
     def __post_init__(self) -> None:
@@ -171,6 +180,11 @@ class PredictorSettings:
             raise bad("time_origin", "must be a finite time in s", self.time_origin)
         if not math.isfinite(self.line_stretch_time):
             raise bad("line_stretch_time", "must be a finite time in s", self.line_stretch_time)
+        if not (math.isfinite(self.canopy_window) and self.canopy_window > 0):
+            raise bad("canopy_window", "must be a positive number of seconds", self.canopy_window)
+        if not (self.canopy_sigmas > 0):  # inf allowed: no check
+            raise bad("canopy_sigmas", "must be a positive number (inf: no check)",
+                      self.canopy_sigmas)  # fmt: skip
         for name in ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v < 0):

@@ -2,7 +2,8 @@
 
 Left: the predicted release time (median and 90 % interval, drawn up to the horizon
 when it is open beyond it) against the time of the estimate it was made from, with the
-line "release now", the late updates and the floor probability on a second axis.
+line "release now", the late updates, the updates whose canopy check failed
+(``predict/canopy_check.py``) and the floor probability on a second axis.
 Right: the ground track of the estimates (x along the track, z to the
 right) and the predicted end points, with the last prediction's 1-sigma and 2-sigma
 ellipses (its prediction regions, widened for few samples: ``predict/prediction.py``).
@@ -55,6 +56,10 @@ def plot_predictions(
     late = np.array([p.late for p in preds])
     if late.any():
         ax_t.plot(t[late], med[late], "x", color="tab:red", ms=4, label="late update")
+    odd = np.array([not p.canopy_consistent for p in preds])
+    if odd.any():  # the stream contradicts the canopy flown: the advice is wait
+        ax_t.plot(t[odd], np.where(np.isfinite(med[odd]), med[odd], t[odd]), "s", mfc="none",
+                  color="tab:orange", ms=5, label="canopy inconsistent (advice: wait)")  # fmt: skip
     ax_t.set_xlabel("estimate time t, s")
     ax_t.set_ylabel("predicted release time, s")
     ax_t.set_ylim(float(t.min()) - 0.5, float(np.nanmax(hi)) + 0.5)

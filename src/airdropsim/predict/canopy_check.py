@@ -1,0 +1,175 @@
+"""Is the canopy the one the predictor flies?  Its drag area, measured from the stream.
+
+The predictor takes the canopy stage from the scenario's trigger rules
+(``predict/stages.py``); a reefing cutter that did not fire, a main that opened early or
+a canopy that did not inflate fully are not in those rules.  The stream measures what
+the canopy does.  Over the last ``window`` seconds of estimates a straight line is
+fitted to each axis of the UAV's ground velocity: its mean ``v`` and slope ``a``.  The
+aerodynamic force on the hanging system is then, from its momentum balance,
+``D = m (a - g)``, with ``m`` its mass and ``g = (0, -g, 0)``.  Its airspeed is
+``|v - w|``, against the horizontal wind estimate ``w``.  So the system's drag area is
+
+    C_D S = 2 |D| / (rho |v - w|^2).
+
+It is compared with what each stage would give, ``models.pointmass.drag_area`` of the
+stage's parameters: the canopy's C_D0 S0 plus the UAV's axial drag.
+
+*Uncertainty.*  In steady descent ``|D| = m g`` whatever the canopy, so the measurement
+is that of the airspeed, and an airspeed error ``dV`` is ``2 dV / V`` in
+``ln(C_D S)``.  The airspeed is uncertain by the turbulence (the vertical gust is not
+in the wind estimate, and over a one-second window it is nearly constant: its
+correlation time is ``L / V``, tens of seconds), by the wind estimate and by the fit's
+own noise.  A floor of :data:`MODEL_SIGMA` in ``ln(C_D S)`` adds what the balance leaves
+out: the canopy's apparent mass while it decelerates, the UAV's swing about the
+system's mass centre and the drag coefficient's dispersion.  So
+``sigma^2 = MODEL_SIGMA^2 + (2 sigma_V / V)^2``.
+
+A stage is *inconsistent* with the stream when its drag area lies more than ``sigmas``
+sigma from the measured one in ``ln(C_D S)`` and another stage's lies nearer.  Without
+stages (the single canopy), it is inconsistent beyond ``sigmas`` sigma.  The check
+is made only once the stage assumed has been fully open ``settle`` seconds, with the
+whole window inside that time, so the filling and the first deceleration after it are
+not judged.
+
+*Choice:* a check, not a detector.  The samples still fly the stage of the rules; an
+inconsistent canopy turns the advice into ``wait`` with the measured and expected drag
+areas as the reason (never ``cut`` on a canopy the stream contradicts).
+
+References
+----------
+Knacke, T. W., "Parachute Recovery Systems Design Manual", NWC TP 6575, 1992, ch. 5
+(the drag area of a descending system from its steady descent rate).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["MODEL_SIGMA", "CanopyCheck", "advice", "judge", "measure_drag_area"]
+
+#: Floor of the standard deviation of ln(C_D S) measured (module docstring): the
+#: apparent mass, the UAV's swing and the drag coefficient's dispersion (about 5 %,
+#: ``parachute.drag_coefficient`` in the reference dispersion), together about 10 %.
+MODEL_SIGMA = 0.10
+
+
+@dataclass(frozen=True)
+class CanopyCheck:
+    """The stream's drag area against the stage the samples fly.
+
+    Attributes
+    ----------
+    measured : float
+        Drag area of the system measured from the window, m^2 (NaN: not checked).
+    sigma : float
+        Its standard deviation in ln(C_D S) (NaN: not checked).
+    expected : float
+        The drag area of the stage flown, m^2.
+    flown : int
+        The stage the samples fly (0: the single canopy).
+    match : int
+        The stage whose drag area is nearest the measured one (-1: not checked).
+    consistent : bool
+        False when the stage flown is more than ``sigmas`` sigma off and another stage
+        is nearer (the single canopy: more than ``sigmas`` sigma off).
+    """
+
+    measured: float
+    sigma: float
+    expected: float
+    flown: int
+    match: int
+    consistent: bool
+
+    @classmethod
+    def unchecked(cls, expected: float, flown: int) -> CanopyCheck:
+        return cls(math.nan, math.nan, float(expected), int(flown), -1, True)
+
+
+def measure_drag_area(
+    t: np.ndarray,
+    v_ground: np.ndarray,
+    mass: float,
+    gravity: float,
+    rho: float,
+    wind: np.ndarray,
+    airspeed_sigma: float,
+) -> tuple[float, float]:
+    """``(C_D S, sigma of its log)`` of the window ``(t, v_ground)`` (module docstring).
+
+    Parameters
+    ----------
+    t : array (n,)
+        Estimate times of the window, s (n >= 3).
+    v_ground : array (n, 3)
+        The UAV's ground velocities, ground axes, m/s.
+    mass : float
+        The hanging system's mass, kg.
+    gravity : float
+        m/s^2.
+    rho : float
+        Air density at the UAV, kg/m^3.
+    wind : array (3,)
+        Wind estimate, ground axes, m/s.
+    airspeed_sigma : float
+        Uncertainty of the airspeed beyond the fit's: the gusts and the wind estimate,
+        m/s.
+
+    Returns
+    -------
+    (float, float)
+        NaN, NaN when the window has fewer than 3 estimates or no airspeed.
+    """
+    t = np.asarray(t, dtype=float)
+    v = np.asarray(v_ground, dtype=float).reshape(-1, 3)
+    if t.size < 3:
+        return math.nan, math.nan
+    dt = t - t.mean()
+    spread = float(dt @ dt)
+    if spread <= 0.0:
+        return math.nan, math.nan
+    v_mean = v.mean(axis=0)
+    slope = (dt @ (v - v_mean)) / spread
+    residual = v - v_mean - np.outer(dt, slope)
+    noise = math.sqrt(float((residual**2).sum()) / max(3 * (t.size - 2), 1) / t.size)
+    force = mass * (slope - np.array([0.0, -gravity, 0.0]))
+    v_air = v_mean - np.asarray(wind, dtype=float)
+    speed2 = float(v_air @ v_air)
+    if speed2 <= 0.0 or rho <= 0.0:
+        return math.nan, math.nan
+    area = 2.0 * float(np.linalg.norm(force)) / (rho * speed2)
+    sigma_v = math.hypot(airspeed_sigma, noise)
+    return area, math.hypot(MODEL_SIGMA, 2.0 * sigma_v / math.sqrt(speed2))
+
+
+def judge(
+    measured: float, sigma: float, areas: np.ndarray, flown: int, sigmas: float
+) -> CanopyCheck:
+    """The :class:`CanopyCheck` of ``measured`` (m^2, log sigma) against the stages'
+    drag ``areas`` (m^2), ``flown`` the stage the samples fly."""
+    areas = np.asarray(areas, dtype=float)
+    if not (math.isfinite(measured) and measured > 0.0):
+        return CanopyCheck.unchecked(areas[flown], flown)
+    off = np.abs(np.log(areas / measured)) / sigma
+    match = int(np.argmin(off))
+    consistent = off[flown] <= sigmas or (areas.size > 1 and match == flown)
+    return CanopyCheck(
+        float(measured), float(sigma), float(areas[flown]), int(flown), match, bool(consistent)
+    )
+
+
+def advice(check: CanopyCheck, names: list[str], rec: str, why: str) -> tuple[str, str]:
+    """The samples' recommendation ``(rec, why)``, made ``wait`` with the check as its
+    reason when the canopy is inconsistent (an ``abort`` stays); ``names``: the stages'
+    names (one for the single canopy)."""
+    if check.consistent or rec == "abort":
+        return rec, why
+    seen = f"measured C_D S {check.measured:.3g} m^2 ({check.sigma:.2f} log sd)"
+    if len(names) > 1:
+        seen += f" is stage {names[check.match]!r}'s, not {names[check.flown]!r}'s"
+    else:
+        seen += " is not the canopy's"
+    return "wait", f"canopy: {seen} {check.expected:.3g} m^2 that the samples fly; {why}"
