@@ -7,8 +7,9 @@ documented noise (seed 3).  What would catch a wrong check: a flight whose reefi
 cutter never fires descends at 18 m/s under 0.31 m^2 while the predictor's samples fly
 the full canopy and advise a cut; a check that measured the wrong drag area (a wrong
 force balance, the unsettled wind taken as the air) would flag the nominal flight, or
-miss this one.  Tolerances: the measured drag area within 10 % of the stage's (the
-check's own floor of uncertainty, ``canopy_check.MODEL_SIGMA``: apparent mass, swing).
+miss this one.  Tolerances: the measured drag area within 5 % of the stage's (measured
+1-3.5 %: the apparent mass while decelerating, the UAV's swing, the telemetry noise; a
+density taken at sea level instead of 500 m would be 5 % off).
 """
 
 from __future__ import annotations
@@ -56,9 +57,9 @@ def test_the_nominal_staged_flight_is_consistent_with_its_stages():
     assert out[3.5].stage == "full"  # fully open at 3.36 s: the window is not inside yet
     assert out[3.5].drag_area_measured != out[3.5].drag_area_measured
     assert out[1.5].stage == "reefed"
-    assert out[1.5].drag_area_measured == pytest.approx(REEFED, rel=0.10)
+    assert out[1.5].drag_area_measured == pytest.approx(REEFED, rel=0.05)
     for t in (4.4, 4.8):
-        assert out[t].drag_area_measured == pytest.approx(FULL, rel=0.10)
+        assert out[t].drag_area_measured == pytest.approx(FULL, rel=0.05)
     assert all(p.canopy_consistent for p in out.values())
     assert out[4.8].recommendation == "cut"
 
@@ -69,7 +70,7 @@ def test_a_reefing_cutter_that_never_fires_is_said_and_never_cut_on(assimilate):
     out = predictions(truth, staged(3.0), (4.4, 6.0), assimilate=assimilate)
     for p in out.values():
         assert p.stage == "full" and not p.canopy_consistent
-        assert p.drag_area_measured == pytest.approx(REEFED, rel=0.10)
+        assert p.drag_area_measured == pytest.approx(REEFED, rel=0.05)
         assert p.recommendation == "wait"
         assert p.reason.startswith("canopy: measured C_D S") and "stage 'reefed''s" in p.reason
     # without the check the samples under the full canopy would advise the cut
@@ -82,7 +83,7 @@ def test_a_late_disreef_is_inconsistent_until_the_canopy_opens():
     out = predictions(staged(4.0), staged(3.0), (4.4, 5.4), assimilate=False)
     assert not out[4.4].canopy_consistent  # the truth's canopy is still filling
     assert out[5.4].canopy_consistent
-    assert out[5.4].drag_area_measured == pytest.approx(FULL, rel=0.10)
+    assert out[5.4].drag_area_measured == pytest.approx(FULL, rel=0.05)
 
 
 def test_a_single_canopy_with_half_its_drag_is_not_the_canopys():
@@ -93,4 +94,4 @@ def test_a_single_canopy_with_half_its_drag_is_not_the_canopys():
     assert "is not the canopy's" in out.reason
     calm = predictions(nominal, nominal, (2.5,), assimilate=False)[2.5]
     assert calm.canopy_consistent
-    assert calm.drag_area_measured == pytest.approx(calm.drag_area_expected, rel=0.10)
+    assert calm.drag_area_measured == pytest.approx(calm.drag_area_expected, rel=0.05)

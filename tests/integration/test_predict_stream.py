@@ -217,10 +217,18 @@ def test_bad_replay_is_one_line_and_exit_2(logs, tmp_path, edit, fragment):
     one_line_error(proc, fragment)
 
 
-def test_a_bad_ensemble_size_is_one_line_and_exit_2(logs, tmp_path):
+@pytest.mark.parametrize(
+    ("option", "value", "fragment"),
+    [
+        ("--ensemble-size", "2", "--ensemble-size: must be an integer >= 16, got 2"),
+        ("--canopy-sigmas", "0", "--canopy-sigmas: must be a positive number (inf: no check)"),
+        ("--canopy-sigmas", "nan", "--canopy-sigmas: must be a positive number"),
+    ],
+)
+def test_a_bad_predictor_setting_is_one_line_and_exit_2(logs, tmp_path, option, value, fragment):
     _, _, _, csv_path = logs
-    proc = cli("--replay", str(csv_path), "--ensemble-size", "2", "--out", str(tmp_path / "o"))
-    one_line_error(proc, "--ensemble-size: must be an integer >= 16, got 2")
+    proc = cli("--replay", str(csv_path), option, value, "--out", str(tmp_path / "o"))
+    one_line_error(proc, fragment)
 
 
 def free_port() -> int:

@@ -10,6 +10,7 @@ import pytest
 from airdropsim.predict.canopy_check import MODEL_SIGMA, advice, judge, measure_drag_area
 
 M, G, RHO = 6.3, 9.80665, 1.17
+NO_WIND_COV = np.zeros((2, 2))
 
 
 def window(v0, accel, n=11, dt=0.1):
@@ -21,7 +22,7 @@ def window(v0, accel, n=11, dt=0.1):
 def test_a_steady_descent_gives_the_terminal_velocity_drag_area():
     # steady: the drag is m g, so C_D S = 2 m g / (rho V^2) exactly (to rounding)
     t, v = window([0.0, -12.0, 0.0], [0.0, 0.0, 0.0])
-    area, sigma = measure_drag_area(t, v, M, G, RHO, np.zeros(3), 0.0)
+    area, sigma = measure_drag_area(t, v, M, G, RHO, np.zeros(3), NO_WIND_COV, 0.0)
     assert area == pytest.approx(2 * M * G / (RHO * 144.0), rel=1e-12)
     assert sigma == pytest.approx(MODEL_SIGMA, rel=1e-9)  # no gust, no fit noise
 
@@ -30,21 +31,34 @@ def test_a_decelerating_descent_and_a_drift_with_the_wind():
     # decelerating upward at 3 m/s^2 while drifting with a 4 m/s wind along x: the
     # drag is m (a - g) = m (g + 3) upward, the airspeed the vertical 15 m/s only
     t, v = window([4.0, -15.0, 0.0], [0.0, 3.0, 0.0])
-    area, _ = measure_drag_area(t, v, M, G, RHO, np.array([4.0, 0.0, 0.0]), 0.0)
+    area, _ = measure_drag_area(t, v, M, G, RHO, np.array([4.0, 0.0, 0.0]), NO_WIND_COV, 0.0)
     assert area == pytest.approx(2 * M * (G + 3.0) / (RHO * 225.0), rel=1e-12)
 
 
 def test_the_gusts_widen_the_log_sigma_as_twice_the_relative_airspeed():
     t, v = window([0.0, -12.0, 0.0], [0.0, 0.0, 0.0])
-    _, sigma = measure_drag_area(t, v, M, G, RHO, np.zeros(3), 2.4)
+    _, sigma = measure_drag_area(t, v, M, G, RHO, np.zeros(3), NO_WIND_COV, 2.4)
     assert sigma == pytest.approx(math.hypot(MODEL_SIGMA, 2 * 2.4 / 12.0), rel=1e-9)
+
+
+def test_the_wind_uncertainty_counts_along_the_airspeed_only():
+    # a vertical descent: a horizontal wind error of 1 m/s sd changes |V| at second
+    # order only, so it adds nothing; along a 45-degree airspeed it adds cos^2 of it
+    cov = np.diag([1.0, 1.0])
+    t, v = window([0.0, -12.0, 0.0], [0.0, 0.0, 0.0])
+    _, sigma = measure_drag_area(t, v, M, G, RHO, np.zeros(3), cov, 0.0)
+    assert sigma == pytest.approx(MODEL_SIGMA, rel=1e-9)
+    t, v = window([12.0, -12.0, 0.0], [0.0, 0.0, 0.0])
+    _, sigma = measure_drag_area(t, v, M, G, RHO, np.zeros(3), cov, 0.0)
+    speed = 12.0 * math.sqrt(2.0)
+    assert sigma == pytest.approx(math.hypot(MODEL_SIGMA, 2 * math.sqrt(0.5) / speed), rel=1e-9)
 
 
 def test_too_short_a_window_or_no_airspeed_is_not_checked():
     t, v = window([0.0, -12.0, 0.0], [0.0, 0.0, 0.0], n=2)
-    assert all(map(math.isnan, measure_drag_area(t, v, M, G, RHO, np.zeros(3), 0.0)))
+    assert all(map(math.isnan, measure_drag_area(t, v, M, G, RHO, np.zeros(3), NO_WIND_COV, 0.0)))
     t, v = window([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
-    assert all(map(math.isnan, measure_drag_area(t, v, M, G, RHO, np.zeros(3), 0.0)))
+    assert all(map(math.isnan, measure_drag_area(t, v, M, G, RHO, np.zeros(3), NO_WIND_COV, 0.0)))
     check = judge(math.nan, math.nan, np.array([0.3, 0.67]), 1, 3.0)
     assert check.consistent and check.match == -1 and math.isnan(check.measured)
 
@@ -57,7 +71,8 @@ def test_too_short_a_window_or_no_airspeed_is_not_checked():
         (0.55, 0.1, 1, True, 1),  # between the two, nearer the full canopy (2.0 sigma)
         (0.40, 0.1, 1, False, 0),  # nearer the reefed one, 5.2 sigma off the full one
         (0.40, 0.2, 1, True, 0),  # the same in gusts: 2.6 sigma, not evidence enough
-        (1.20, 0.1, 1, True, 1),  # far off (5.8 sigma) but no stage is nearer
+        (1.20, 0.1, 1, False, 1),  # far off (5.8 sigma), no stage nearer: still flagged
+        (0.10, 0.1, 0, False, 0),  # a collapsed reefed canopy: 11 sigma off, none nearer
     ],
 )
 def test_a_stage_is_inconsistent_beyond_the_sigmas_with_another_nearer(
@@ -67,6 +82,13 @@ def test_a_stage_is_inconsistent_beyond_the_sigmas_with_another_nearer(
     check = judge(measured, sigma, areas, flown, 3.0)
     assert check.consistent is consistent and check.match == match
     assert check.expected == areas[flown] and check.flown == flown
+
+
+def test_two_stages_of_one_area_name_the_stage_flown():
+    check = judge(0.31, 0.1, np.array([0.30, 0.67, 0.67]), 2, 3.0)
+    assert check.match == 0 and not check.consistent
+    tie = judge(0.67, 0.1, np.array([0.30, 0.67, 0.67]), 2, 3.0)
+    assert tie.match == 2 and tie.consistent  # the tie with stage 1 is the stage flown
 
 
 def test_a_single_canopy_is_judged_on_its_sigmas_alone():
@@ -84,5 +106,7 @@ def test_an_inconsistent_canopy_makes_the_advice_wait_and_says_why():
     assert advice(bad, names, "abort", "below the floor") == ("abort", "below the floor")
     good = judge(0.66, 0.1, np.array([0.30, 0.67]), 1, 3.0)
     assert advice(good, names, "cut", "x") == ("cut", "x")
+    collapsed = judge(0.10, 0.1, np.array([0.30, 0.67]), 0, 3.0)
+    assert "is no stage's: not 'reefed''s 0.3 m^2" in advice(collapsed, names, "cut", "x")[1]
     single = judge(0.40, 0.1, np.array([0.67]), 0, 3.0)
     assert "is not the canopy's 0.67 m^2" in advice(single, ["stage 0"], "cut", "x")[1]

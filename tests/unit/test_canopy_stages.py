@@ -146,3 +146,9 @@ def test_bad_stages_are_one_line_errors(stages, fragment):
         staged(*stages)
     assert fragment in str(err.value)
     assert "\n" not in str(err.value)
+
+
+def test_a_whole_scenario_rule_on_one_stage_names_that_stage_first():
+    with pytest.raises(ScenarioError) as err:
+        staged({}, {"trigger": "time", "trigger_value": 1, "mass": 9.0})
+    assert str(err.value).startswith("parachute.stages[1].mass: the stage's canopies")

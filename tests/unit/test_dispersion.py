@@ -117,6 +117,7 @@ def test_empty_dispersion_by_override():
         ('"parachute.stages[0]" = "normal(1, 1)"', ["parachute.stages[0]", "out of range"]),
         ('"uav.mass[0].x" = "normal(1, 1)"', ["uav.mass", "not a list"]),
         ('"parachute.stages[x].mass" = "normal(1, 1)"', ["not a dotted scenario key"]),
+        ('"uav.inertia[01]" = "normal(1, 1)"', ["not a dotted scenario key"]),  # one text
         ('"wind.speed" = 3.0', ["wind.speed", "distribution"]),
     ],
 )

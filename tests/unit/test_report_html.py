@@ -41,6 +41,8 @@ def test_the_scenario_table_lists_exactly_the_changed_values_with_their_units():
     # a dispersed element of a list field (samples.csv's column name) has the field's unit
     assert scenario_unit("uav.inertia[1]") == "kg m^2"
     assert scenario_unit("wind.from_heading") == "deg"
+    assert scenario_unit("parachute.stages[1].drag_area") == "m^2"  # a table in a list
+    assert scenario_unit("parachute.stages[0].trigger_value") == "s | m | m/s"
 
 
 def test_a_folder_without_command_files_is_refused_in_one_line(tmp_path):

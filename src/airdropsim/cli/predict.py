@@ -111,6 +111,15 @@ def predict(
             "triggers (0: a descent from the deployment)",
         ),
     ] = 0.0,
+    canopy_sigmas: Annotated[
+        float,
+        typer.Option(
+            "--canopy-sigmas",
+            metavar="K",
+            help="the canopy check: advise wait when the stream's drag area lies more than "
+            "K sd from the stage flown, another stage nearer (inf: no check)",
+        ),
+    ] = 3.0,
     out: OutOpt = Path("airdropsim-predict"),
     set_: SetOpt = None,
 ) -> None:
@@ -139,6 +148,7 @@ def predict(
             ensemble_size=ensemble,
             time_origin=time_origin,
             line_stretch_time=line_stretch,
+            canopy_sigmas=canopy_sigmas,
         )
     except PredictorSettingsError as err:
         raise InputError(f"--{str(err).replace('_', '-')}") from None

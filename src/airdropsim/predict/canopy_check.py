@@ -22,14 +22,17 @@ correlation time is ``L / V``, tens of seconds), by the wind estimate and by the
 own noise.  A floor of :data:`MODEL_SIGMA` in ``ln(C_D S)`` adds what the balance leaves
 out: the canopy's apparent mass while it decelerates, the UAV's swing about the
 system's mass centre and the drag coefficient's dispersion.  So
-``sigma^2 = MODEL_SIGMA^2 + (2 sigma_V / V)^2``.
+``sigma^2 = MODEL_SIGMA^2 + (2 sigma_V / V)^2``, with ``sigma_V^2`` the Dryden gust
+variance, the wind estimate's covariance along the airspeed and the fit's noise.
 
-A stage is *inconsistent* with the stream when its drag area lies more than ``sigmas``
-sigma from the measured one in ``ln(C_D S)`` and another stage's lies nearer.  Without
-stages (the single canopy), it is inconsistent beyond ``sigmas`` sigma.  The check
-is made only once the stage assumed has been fully open ``settle`` seconds, with the
-whole window inside that time, so the filling and the first deceleration after it are
-not judged.
+The stage flown is *inconsistent* with the stream when its drag area lies more than
+``sigmas`` sigma from the measured one in ``ln(C_D S)``; the reason names the stage
+that lies nearest (a reefing cutter that did not fire: the reefed stage), or none (a
+canopy that collapsed or did not fill).  The check is made only once the whole window
+lies after the stage flown is fully open (its filling, from its trigger; the first
+stage's from line stretch), so a filling is not judged; the deceleration after it is
+in the balance.  It needs three estimates in the window: a window shorter than two
+estimate intervals (1 s at the default, so telemetry below 2 Hz) leaves it unchecked.
 
 *Choice:* a check, not a detector.  The samples still fly the stage of the rules; an
 inconsistent canopy turns the advice into ``wait`` with the measured and expected drag
@@ -71,10 +74,10 @@ class CanopyCheck:
     flown : int
         The stage the samples fly (0: the single canopy).
     match : int
-        The stage whose drag area is nearest the measured one (-1: not checked).
+        The stage nearest the measured drag area (the one flown unless another is
+        strictly nearer; -1: not checked).
     consistent : bool
-        False when the stage flown is more than ``sigmas`` sigma off and another stage
-        is nearer (the single canopy: more than ``sigmas`` sigma off).
+        False when the stage flown is more than ``sigmas`` sigma off.
     """
 
     measured: float
@@ -96,7 +99,8 @@ def measure_drag_area(
     gravity: float,
     rho: float,
     wind: np.ndarray,
-    airspeed_sigma: float,
+    wind_cov: np.ndarray,
+    gust_sigma: float,
 ) -> tuple[float, float]:
     """``(C_D S, sigma of its log)`` of the window ``(t, v_ground)`` (module docstring).
 
@@ -114,9 +118,11 @@ def measure_drag_area(
         Air density at the UAV, kg/m^3.
     wind : array (3,)
         Wind estimate, ground axes, m/s.
-    airspeed_sigma : float
-        Uncertainty of the airspeed beyond the fit's: the gusts and the wind estimate,
-        m/s.
+    wind_cov : array (2, 2)
+        Its covariance on the horizontal axes (x, z), m^2/s^2: it enters the airspeed
+        along the airspeed's direction, ``u' Sigma u``.
+    gust_sigma : float
+        The gusts' standard deviation (Dryden), m/s: any direction, vertical included.
 
     Returns
     -------
@@ -141,7 +147,9 @@ def measure_drag_area(
     if speed2 <= 0.0 or rho <= 0.0:
         return math.nan, math.nan
     area = 2.0 * float(np.linalg.norm(force)) / (rho * speed2)
-    sigma_v = math.hypot(airspeed_sigma, noise)
+    u = v_air[[0, 2]] / math.sqrt(speed2)  # the airspeed's direction, horizontal part
+    var_wind = float(u @ np.asarray(wind_cov, dtype=float) @ u)
+    sigma_v = math.sqrt(gust_sigma**2 + var_wind + noise**2)
     return area, math.hypot(MODEL_SIGMA, 2.0 * sigma_v / math.sqrt(speed2))
 
 
@@ -154,8 +162,9 @@ def judge(
     if not (math.isfinite(measured) and measured > 0.0):
         return CanopyCheck.unchecked(areas[flown], flown)
     off = np.abs(np.log(areas / measured)) / sigma
-    match = int(np.argmin(off))
-    consistent = off[flown] <= sigmas or (areas.size > 1 and match == flown)
+    # the stage flown where no other is strictly nearer (ties: the one flown)
+    match = flown if off[flown] <= off.min() else int(np.argmin(off))
+    consistent = bool(off[flown] <= sigmas)
     return CanopyCheck(
         float(measured), float(sigma), float(areas[flown]), int(flown), match, bool(consistent)
     )
@@ -168,8 +177,10 @@ def advice(check: CanopyCheck, names: list[str], rec: str, why: str) -> tuple[st
     if check.consistent or rec == "abort":
         return rec, why
     seen = f"measured C_D S {check.measured:.3g} m^2 ({check.sigma:.2f} log sd)"
-    if len(names) > 1:
+    if check.match != check.flown:
         seen += f" is stage {names[check.match]!r}'s, not {names[check.flown]!r}'s"
+    elif len(names) > 1:
+        seen += f" is no stage's: not {names[check.flown]!r}'s"
     else:
         seen += " is not the canopy's"
     return "wait", f"canopy: {seen} {check.expected:.3g} m^2 that the samples fly; {why}"

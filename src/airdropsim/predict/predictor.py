@@ -59,10 +59,10 @@ from airdropsim.integrate.plan import Trigger, Watch
 from airdropsim.integrate.runner import run_plan
 from airdropsim.integrate.stage_events import opened_stage_params
 from airdropsim.models import layout as L
-from airdropsim.models.air import turbulence_settings
+from airdropsim.models.air import environment, turbulence_settings
 from airdropsim.models.pointmass import drag_area
 from airdropsim.models.registry import MODELS, get_model
-from airdropsim.models.stages import stage_count, stage_params
+from airdropsim.models.stages import stage_count, stage_inflation, stage_params
 from airdropsim.physics.environment import air_density, sample_environment, wind_velocity
 from airdropsim.physics.wind import W_FROM_HEADING, W_SPEED
 from airdropsim.predict.assimilate import EnsembleFilter
@@ -166,6 +166,9 @@ class Predictor:
             st.name or f"stage {k}" for k, st in enumerate(scenario.parachute.stages)
         ] or ["stage 0"]
         self._check_gust = float(max(dryden.get(k, 0.0) for k in ("sigma_u", "sigma_v", "sigma_w")))
+        self._check_params = stage_params(scenario, 0)  # the nominal mass and gravity
+        self._check_env = environment(scenario, 1.0)  # the nominal air's density
+        self._first_open: float | None = None  # the first stage fully open, s
         #: the ensemble filter of the stream (``predict/assimilate.py``), or None
         self.filter = EnsembleFilter(self, st.ensemble_size) if st.assimilate else None
         #: the pool members an update may fly: the ensemble's, or the whole pool
@@ -221,6 +224,12 @@ class Predictor:
             )
         self._t.append(est.t)
         self._v.append(np.asarray(est.velocity, dtype=float))
+        if self._first_open is None:  # the first stage's filling from line stretch
+            s = self.scenario
+            airspeed = float(np.linalg.norm(self._v[-1] - self._prior_wind))
+            fill = stage_inflation(s, 0, max(airspeed, 0.1)).fill_time
+            reduced = s.inflation.model == "reduced_order"
+            self._first_open = self.settings.line_stretch_time + (fill if reduced else 0.0)
         if self.stages is not None:
             self.stages.observe(est)
         if self.filter is not None:
@@ -298,12 +307,13 @@ class Predictor:
     # ------------------------------------------------------------- the canopy check
     def canopy_check(self, est: Estimate, wind) -> CanopyCheck:
         """The stream's drag area against the stage flown (``predict/canopy_check.py``),
-        from the last ``canopy_window`` seconds once that stage is fully open for them;
+        from the last ``canopy_window`` seconds once that stage is fully open for them
+        (the first stage: its filling from line stretch at the first estimate's airspeed);
         ``wind`` is :meth:`wind`'s (its settled axes; the prior's mean and spread on the
         others)."""
         st = self.settings
-        flown, t_open = 0, st.line_stretch_time
-        if self.stages is not None and self.stages.current is not None:
+        flown, t_open = 0, self._first_open
+        if self.stages is not None and self.stages.index > 0:
             opening = self.stages.current
             flown, t_open = opening.index, opening.t + opening.fill_time
         t = np.asarray(self._t)
@@ -311,17 +321,18 @@ class Predictor:
         inside = t > start - 1e-9
         if start < t_open - 1e-9 or inside.sum() < 3 or not math.isfinite(st.canopy_sigmas):
             return CanopyCheck.unchecked(self.canopy_areas[flown], flown)
-        mean, var = self._prior_wind.copy(), np.diag(self.prior_wind_cov).copy()
+        mean, cov = self._prior_wind.copy(), self.prior_wind_cov.copy()
         if wind[0] is not None:  # the settled axes of the estimate, the prior's otherwise
             for i, axis in enumerate((0, 2)):
                 if wind[2][i]:
-                    mean[axis], var[i] = wind[0][axis], wind[1][i, i]
-        sigma_air = math.sqrt(self._check_gust**2 + float(var.sum()))
-        p = self.pool.params[0]
-        rho = air_density(sample_environment(self.pool.envs, 0), float(est.position[1]))
+                    mean[axis] = wind[0][axis]
+                    cov[i, :] = cov[:, i] = 0.0
+                    cov[i, i] = wind[1][i, i]
+        p = self._check_params
+        rho = air_density(self._check_env, float(est.position[1]))
         area, sigma = measure_drag_area(
             t[inside], np.asarray(self._v)[inside], float(p[L.P_M_TOTAL]),
-            float(p[L.P_GRAVITY]), float(rho), mean, sigma_air,
+            float(p[L.P_GRAVITY]), float(rho), mean, cov, self._check_gust,
         )  # fmt: skip
         return judge(area, sigma, self.canopy_areas, flown, st.canopy_sigmas)
 

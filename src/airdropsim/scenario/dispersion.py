@@ -125,7 +125,7 @@ _POSITIONAL = {
 }
 _CHOICES = "normal, uniform, truncnormal, circnormal or independent"
 _CALL = re.compile(r"^\s*([A-Za-z_]+)\s*\((.*)\)\s*$")
-_NAME = r"[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?"
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*(\[(0|[1-9][0-9]*)\])?"  # no leading zeros: one key, one text
 _KEY = re.compile(rf"^{_NAME}(\.{_NAME})*$")
 
 

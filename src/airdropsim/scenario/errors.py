@@ -12,7 +12,7 @@ import re
 from pydantic import ValidationError
 
 # a whole-scenario check that names its own field first: ``parachute.diameter: ...``
-_NAMES_ITS_FIELD = re.compile(r"^[A-Za-z_][\w.]*(\[\d+\])?: ")
+_NAMES_ITS_FIELD = re.compile(r"^[A-Za-z_][\w.]*(\[\d+\][\w.]*)*: ")
 
 __all__ = ["ScenarioError", "format_validation_error"]
 

@@ -48,11 +48,16 @@ PREDICT_UNITS = {
     "end_szz": "m^2",
     "wind_x": "m/s",
     "wind_z": "m/s",
+    "drag_area_measured": "m^2",
+    "drag_area_expected": "m^2",
     "latency": "s",
     "deadline": "s",
 }
 #: Columns that are bookkeeping, not predictions: in the table, not plotted.
-NOT_PLOTTED = ("update", "samples", "released", "undecided", "failed", "deadline", "end_n")
+NOT_PLOTTED = (
+    "update", "samples", "released", "undecided", "failed", "deadline", "end_n",
+    "canopy_consistent", "stage",
+)  # fmt: skip
 
 
 def _name_unit(header: str) -> tuple[str, str]:

@@ -8,7 +8,7 @@ for a campaign, ``campaign.json``.  Units come from the schema's field metadata.
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import Any, get_args
 
 from airdropsim.report.html.page import Section, esc, table
 from airdropsim.scenario.schema import Scenario
@@ -38,6 +38,9 @@ def scenario_unit(key: str) -> str:
         extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
         unit = str(extra.get("unit", "-"))
         model = info.annotation
+        tables = [a for a in get_args(model) if hasattr(a, "model_fields")]
+        if tables:  # a list of tables (parachute.stages): its element's fields
+            model = tables[0]
     return unit
 
 
