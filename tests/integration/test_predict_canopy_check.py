@@ -8,7 +8,7 @@ cutter never fires descends at 18 m/s under 0.31 m^2 while the predictor's sampl
 the full canopy and advise a cut; a check that measured the wrong drag area (a wrong
 force balance, the unsettled wind taken as the air) would flag the nominal flight, or
 miss this one.  Tolerances: the measured drag area within 5 % of the stage's (measured
-1-3.5 %: the apparent mass while decelerating, the UAV's swing, the telemetry noise; a
+0-2 %: the apparent mass while decelerating, the UAV's swing, the telemetry noise; a
 density taken at sea level instead of 500 m would be 5 % off).
 """
 
