@@ -21,6 +21,7 @@ from airdropsim.predict import Predictor, PredictorSettings
 from airdropsim.scenario.load import reference_scenario, validate
 from airdropsim.scenario.schema import Scenario
 from airdropsim.telemetry.flight_log import simulated_telemetry
+from tests.integration.test_predict_stages import at_checkpoints
 
 FULL, REEFED = 0.6716, 0.3040  # m^2, the two stages' system drag areas
 
@@ -39,16 +40,7 @@ def predictions(truth, scenario, checkpoints, **settings):
     est = simulated_telemetry(simulate(truth, "multibody").columns, 10.0, seed=3).estimates
     pred = Predictor(scenario, PredictorSettings(seed=1, min_samples=16, max_samples=16,
                                                  threads=1, **settings))  # fmt: skip
-    out = {}
-    for i in range(len(est)):
-        e = est[i]
-        if any(abs(e.t - c) < 1e-6 for c in checkpoints):
-            out[round(e.t, 1)] = pred.update(e)
-        else:
-            pred.observe(e)
-        if e.t >= max(checkpoints):
-            return out
-    raise AssertionError("the stream ended before the last checkpoint")
+    return at_checkpoints(pred, est, checkpoints)
 
 
 def test_the_nominal_staged_flight_is_consistent_with_its_stages():

@@ -64,6 +64,12 @@ def replay(s, est, checkpoints, assimilate=True):
         ensemble_size=16,
     )  # fmt: skip
     pred = Predictor(s, settings)
+    return pred, at_checkpoints(pred, est, checkpoints)
+
+
+def at_checkpoints(pred, est, checkpoints) -> dict:
+    """The predictions of ``pred`` at the estimates of ``est`` at the ``checkpoints``
+    (s, keyed rounded to 0.1 s); the estimates between are observed only."""
     out = {}
     for i in range(len(est)):
         e = est[i]
@@ -72,7 +78,7 @@ def replay(s, est, checkpoints, assimilate=True):
         else:
             pred.observe(e)
         if e.t >= max(checkpoints):
-            return pred, out
+            return out
     raise AssertionError("the stream ended before the last checkpoint")
 
 

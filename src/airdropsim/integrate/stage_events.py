@@ -92,9 +92,10 @@ def state_under_stage(spec, y_old: np.ndarray, p_old: np.ndarray, p_new: np.ndar
     return spec.from_uav(u, axis, omega, p_new)
 
 
-def _opening_record(run, j: int, k: int, fill: float, f0: float, speed, rho) -> dict:
+def _opening_record(run, j: int, k: int, opening, fill: float, f0: float, speed, rho) -> dict:
+    """The ``events["stages"]`` record of stage ``k`` of sample ``j`` opening now
+    (``opening``: its ``StageInflation`` at the airspeed ``speed``)."""
     s = run.scenarios[j]
-    opening = stage_inflation(s, k, max(speed, 0.1))
     # the estimate of the opening the run flies (none for a canopy open from the start)
     flies = fill > 0 or opening.fill_time <= 0
     est = stage_opening_estimate(s, k, max(speed, 0.1), rho) if flies else None
@@ -134,7 +135,8 @@ def first_stage_opens(run, j: int, fill_time: float, f0: float) -> None:
     if not s.parachute.stages:
         return
     u, speed, rho = _air(run, j, run.y[j], run.p[j])
-    rec = _opening_record(run, j, 0, fill_time, f0, speed, rho)
+    opening = stage_inflation(s, 0, max(speed, 0.1))
+    rec = _opening_record(run, j, 0, opening, fill_time, f0, speed, rho)
     rec["height"] = float(u.r[1])
     run.events[j]["stages"] = [rec]
 
@@ -210,7 +212,7 @@ def _stage_fires(k: int):
             run.p[j] = p_new
             fill[j] = t_f
             run.data["stage_t"][j] = t
-            rec = _opening_record(run, j, k, t_f, opening.initial_fraction, speed, rho)
+            rec = _opening_record(run, j, k, opening, t_f, opening.initial_fraction, speed, rho)
             rec["height"] = float(u.r[1])
             run.events[j].setdefault("stages", []).append(rec)
 

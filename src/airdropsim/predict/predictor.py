@@ -46,6 +46,7 @@ already partly held before it is not credited (the reference scenario's dwell is
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass, replace
@@ -159,14 +160,13 @@ class Predictor:
         )  # fmt: skip
         self._stage_params: dict[tuple[int, int], tuple[np.ndarray, float]] = {}
         #: the canopy check (``predict/canopy_check.py``): each stage's drag area and name
-        self.canopy_areas = np.array(
-            [drag_area(stage_params(scenario, k)) for k in range(stage_count(scenario))]
-        )
+        nominal = [stage_params(scenario, k) for k in range(stage_count(scenario))]
+        self.canopy_areas = np.array([drag_area(p) for p in nominal])
         self.canopy_names = [
             st.name or f"stage {k}" for k, st in enumerate(scenario.parachute.stages)
         ] or ["stage 0"]
         self._check_gust = float(max(dryden.get(k, 0.0) for k in ("sigma_u", "sigma_v", "sigma_w")))
-        self._check_params = stage_params(scenario, 0)  # the nominal mass and gravity
+        self._check_params = nominal[0]  # the nominal mass and gravity
         self._check_env = environment(scenario, 1.0)  # the nominal air's density
         self._first_open: float | None = None  # the first stage fully open, s
         #: the ensemble filter of the stream (``predict/assimilate.py``), or None
@@ -316,10 +316,9 @@ class Predictor:
         if self.stages is not None and self.stages.index > 0:
             opening = self.stages.current
             flown, t_open = opening.index, opening.t + opening.fill_time
-        t = np.asarray(self._t)
         start = est.t - st.canopy_window
-        inside = t > start - 1e-9
-        if start < t_open - 1e-9 or inside.sum() < 3 or not math.isfinite(st.canopy_sigmas):
+        first = bisect.bisect_right(self._t, start - 1e-9)  # the window: the history's tail
+        if start < t_open - 1e-9 or len(self._t) - first < 3 or not math.isfinite(st.canopy_sigmas):
             return CanopyCheck.unchecked(self.canopy_areas[flown], flown)
         mean, cov = self._prior_wind.copy(), self.prior_wind_cov.copy()
         if wind[0] is not None:  # the settled axes of the estimate, the prior's otherwise
@@ -331,7 +330,7 @@ class Predictor:
         p = self._check_params
         rho = air_density(self._check_env, float(est.position[1]))
         area, sigma = measure_drag_area(
-            t[inside], np.asarray(self._v)[inside], float(p[L.P_M_TOTAL]),
+            np.array(self._t[first:]), np.array(self._v[first:]), float(p[L.P_M_TOTAL]),
             float(p[L.P_GRAVITY]), float(rho), mean, cov, self._check_gust,
         )  # fmt: skip
         return judge(area, sigma, self.canopy_areas, flown, st.canopy_sigmas)
@@ -341,9 +340,9 @@ class Predictor:
         """The pool ``members``' parameters under the stream's canopy stage at ``t``,
         and the seconds of that stage's filling each has left (``predict/stages.py``):
         each member's own parameters of the stage (``models.stages.stage_params`` of its
-        scenario: a stage's own ``drag_area`` is not dispersed, what it takes from
-        ``[parachute]`` is), its filling from the stage's trigger at the member's own
-        airspeed then (against its prior wind); the pool's parameters without stages."""
+        sample scenario: its draws of the stage's own fields and of ``[parachute]``), its
+        filling from the stage's trigger at the member's own airspeed then (against its
+        prior wind); the pool's parameters without stages."""
         return self.params_under(members, None if self.stages is None else self.stages.current, t)
 
     def params_under(self, members: np.ndarray, opening, t: float):
