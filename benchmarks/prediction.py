@@ -15,14 +15,19 @@ never release are skipped and counted.  Prints
   without a prediction (the ensemble filter's step), the samples per update (median, range)
   and the fraction of updates that met the deadline, with the load average; the updates
   whose canopy check found the canopy inconsistent (false alarms: the truth flights fly
-  the scenario's canopy);
+  the scenario's canopy), and those whose samples followed the stream to another stage
+  than the rules' (false follows; possible only with ``--staged``);
 * at the update one second before each true release: the fraction of flights whose
   median predicted release time is within 0.3 s of the truth, the fraction whose 90 %
   interval contains it, and the fraction whose true end point (impact) lies inside
   the (predictive) 2-sigma ellipse.
 
+With ``--staged`` the vehicle (truth and predictor) has a reefed stage (C_D0 S0 0.3 m^2)
+disreefed 3 s after line stretch to the reference canopy, so the stage rules and the
+stream's follow (``predict/stages.py``) are exercised in turbulence.
+
     python benchmarks/prediction.py [--flights 50] [--deadline-ms 200] [--lead 1.0]
-                                    [--predict-from 3.0]
+                                    [--predict-from 3.0] [--staged]
 """
 
 from __future__ import annotations
@@ -35,9 +40,19 @@ import numpy as np
 
 from airdropsim.predict import Predictor, PredictorSettings
 from airdropsim.predict.calibration import truth_flight
-from airdropsim.scenario.load import reference_scenario
+from airdropsim.scenario.load import reference_scenario, validate
 
 TRUTH_SEED = 1000
+
+
+def staged_scenario(base):
+    """``base`` with a reefed first stage disreefed 3 s after line stretch (``--staged``)."""
+    d = base.to_dict()
+    d["parachute"]["stages"] = [
+        {"name": "reefed", "drag_area": 0.3},
+        {"name": "full", "trigger": "disreef", "trigger_value": 3.0, "drag_area": 0.6676},
+    ]
+    return validate(d)
 
 
 def main() -> None:
@@ -47,10 +62,13 @@ def main() -> None:
     ap.add_argument("--lead", type=float, default=1.0, help="checkpoint before the release, s")
     ap.add_argument("--model", default="multibody")
     ap.add_argument("--predict-from", type=float, default=3.0, help="s before the release")
+    ap.add_argument("--staged", action="store_true", help="a reefed stage disreefed at 3 s")
     args = ap.parse_args()
     base = reference_scenario(["wind.turbulence=moderate"])
+    if args.staged:
+        base = staged_scenario(base)
     settings = PredictorSettings(seed=1, model=args.model, deadline=args.deadline_ms / 1000)
-    latency, samples, late, observe, flagged = [], [], [], [], []
+    latency, samples, late, observe, flagged, followed = [], [], [], [], [], []
     within, covered, inside, content, skipped = [], [], [], [], 0
     load0 = os.getloadavg()
     start, cpu0 = time.perf_counter(), time.process_time()
@@ -76,6 +94,7 @@ def main() -> None:
             samples.append(p.samples)
             late.append(p.late)
             flagged.append(not p.canopy_consistent)
+            followed.append(p.stage_source == "stream")
             if i == check:
                 at = p
         if at is None:
@@ -108,6 +127,8 @@ def main() -> None:
     print(f"deadline {args.deadline_ms:g} ms met: {1 - np.mean(late):.1%} of updates")
     print(f"canopy check: inconsistent in {sum(flagged)} of {len(flagged)} updates (false "
           "alarms: every truth flight flies the scenario's canopy)")  # fmt: skip
+    print(f"stage followed from the stream: {sum(followed)} of {len(followed)} updates "
+          "(false follows: the truth flights' stages are the rules')")  # fmt: skip
     at_floor = np.mean(np.array(samples) <= settings.min_samples)
     print(f"updates at the floor of {settings.min_samples} samples: {at_floor:.1%}")
     print(f"interval content at the checkpoint: median {np.median(content):.0%}")

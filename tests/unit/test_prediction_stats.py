@@ -155,7 +155,7 @@ def test_steady_wind_is_what_the_compiled_evaluator_blows(speed, heading):
     [({"deadline": 0.0}, "deadline"), ({"min_samples": 1}, "min_samples"),
      ({"max_samples": 4, "min_samples": 8}, "max_samples"), ({"horizon": math.nan}, "horizon"),
      ({"abort_probability": 1.5}, "abort_probability"), ({"min_samples": 2}, "min_samples"),
-     ({"batch": 0}, "batch")],
+     ({"batch": 0}, "batch"), ({"follow_canopy": 1}, "follow_canopy: must be true or false")],
 )  # fmt: skip
 def test_bad_settings_name_the_setting(kw, fragment):
     with pytest.raises(PredictorSettingsError, match=fragment):

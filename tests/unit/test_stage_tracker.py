@@ -126,3 +126,55 @@ def test_before_any_estimate_the_first_stage_is_current():
     s = staged({"name": "full", "trigger": "disreef", "trigger_value": 3.0, "drag_area": 0.6676})
     tracker = StageTracker(s, 0.0, np.zeros(3))
     assert tracker.index == 0 and tracker.current is None
+
+
+FULL = {"name": "full", "trigger": "disreef", "trigger_value": 3.0, "drag_area": 0.6676}
+
+
+def test_a_stage_the_stream_holds_closes_the_later_ones_and_no_rule_reopens_them():
+    s = staged(FULL)
+    tracker, _ = track(s, stream(45))  # the rules opened 'full' at 3.0 s
+    assert tracker.index == 1 and tracker.held is None
+    est = list(stream(46))[-1]
+    tracker.follow(0, est, 1.0)  # the stream measures 'reefed' at 4.5 s
+    assert tracker.index == 0 and tracker.held == 0 and tracker.revisions == 1
+    for e in stream(30, t0=4.6):  # the disreef rule's time has long passed: still held
+        tracker.observe(e)
+    assert [o.name for o in tracker.openings] == ["reefed"]
+
+
+def test_a_stage_the_stream_opens_is_fully_open_at_the_window_start_and_the_rules_go_on():
+    s = staged(MIDDLE, {"name": "full", "trigger": "disreef", "trigger_value": 0.5,
+                        "drag_area": 0.6676})  # fmt: skip
+    tracker, _ = track(s, stream(5))  # 'middle' is due at 1.0 s: not yet
+    est = list(stream(6))[-1]  # t = 0.5 s
+    tracker.follow(1, est, 0.2)  # the stream measures 'middle' already
+    opened = tracker.current
+    assert opened.index == 1 and opened.measured and tracker.held is None
+    # its 2 s filling (the scenario's) ends at the window's start, 0.5 - 0.2 s, or as
+    # early as the stage before allows
+    assert opened.t == pytest.approx(max(0.3 - opened.fill_time, 0.0), abs=1e-12)
+    for e in stream(40, t0=0.6):  # the next rule: 0.5 s after 'middle', once it is open
+        tracker.observe(e)
+    assert tracker.index == 2 and not tracker.current.measured
+    assert tracker.current.t == pytest.approx(opened.t + opened.fill_time, abs=1e-9)
+
+
+def test_a_held_stage_that_opens_late_is_followed_ahead_again():
+    s = staged(FULL)
+    tracker, _ = track(s, stream(45))
+    tracker.follow(0, list(stream(45))[-1], 1.0)
+    late = list(stream(60))[-1]  # t = 5.9 s: the stream now measures 'full'
+    tracker.follow(1, late, 1.0)
+    full = tracker.current
+    assert full.index == 1 and full.measured and tracker.held is None
+    assert full.t + full.fill_time == pytest.approx(late.t - 1.0, abs=1e-12)
+    assert tracker.revisions == 2
+
+
+def test_following_the_stage_already_flown_or_none_is_refused():
+    tracker, _ = track(staged(FULL), stream(10))
+    with pytest.raises(ValueError, match="not another stage"):
+        tracker.follow(0, list(stream(10))[-1], 1.0)
+    with pytest.raises(ValueError, match="not another stage"):
+        tracker.follow(2, list(stream(10))[-1], 1.0)

@@ -120,6 +120,14 @@ def predict(
             "K sd from the stage flown, another stage nearer (inf: no check)",
         ),
     ] = 3.0,
+    follow_canopy: Annotated[
+        bool,
+        typer.Option(
+            "--follow-canopy/--no-follow-canopy",
+            help="fly the canopy stage the stream's drag area fits when it is not the stage "
+            "of the trigger rules (--no-follow-canopy: keep the rules' stage, advise wait)",
+        ),
+    ] = True,
     out: OutOpt = Path("airdropsim-predict"),
     set_: SetOpt = None,
 ) -> None:
@@ -149,6 +157,7 @@ def predict(
             time_origin=time_origin,
             line_stretch_time=line_stretch,
             canopy_sigmas=canopy_sigmas,
+            follow_canopy=follow_canopy,
         )
     except PredictorSettingsError as err:
         raise InputError(f"--{str(err).replace('_', '-')}") from None

@@ -146,13 +146,16 @@ def _has_stage(k: int, filling: bool = False):
     sample: the sample has the stage, and it had not fired when the run started
     (``run.data["stage_opened"]``: the stage open at the start, a run from a mid-flight
     state; absent, stage 0).  A stage open at the start whose filling is still under way
-    (``stage_fill`` > 0) flies the rest of its inflation."""
+    (``stage_fill`` > 0) flies the rest of its inflation.  No stage after
+    ``run.data["stage_last"]`` fires (when set: a run from a stream whose canopy stayed in
+    a stage its rules had left, ``predict/stages.py``)."""
 
     def applies(run, idx):
         opened = run.data.get("stage_opened")
+        last = run.data.get("stage_last")
         out = np.zeros(len(idx), dtype=bool)
         for a, j in enumerate(idx):
-            if stage_count(run.scenarios[j]) <= k:
+            if stage_count(run.scenarios[j]) <= k or (last is not None and k > last[j]):
                 continue
             k0 = 0 if opened is None else int(opened[j])
             out[a] = k > k0 or (filling and k == k0 and run.data["stage_fill"][j] > 0)

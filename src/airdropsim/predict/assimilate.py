@@ -184,6 +184,13 @@ class EnsembleFilter:
         if failed.any():
             self._redraw(est, np.flatnonzero(failed))
 
+    def follow_stages(self) -> None:
+        """The stream revised the canopy stage (``predict/stages.py``,
+        ``StageTracker.follow``): each member's state is rebuilt now under its parameters
+        of the stage the stream measures, as at a stage's trigger."""
+        if self.y is not None:
+            self._stage_change(self.pred.stages.current, np.zeros(self.size, dtype=bool))
+
     def _stage_change(self, opening, failed: np.ndarray) -> None:
         p_new = self.pred.params_under(self.members, opening, self.t)[0]
         for j in np.flatnonzero(~failed):

@@ -34,7 +34,11 @@ stage's from line stretch), so a filling is not judged; the deceleration after i
 in the balance.  It needs three estimates in the window: a window shorter than two
 estimate intervals (1 s at the default, so telemetry below 2 Hz) leaves it unchecked.
 
-*Choice:* a check, not a detector.  The samples still fly the stage of the rules; an
+*What the predictor does with it* (``predict/predictor.py``).  When the stage of the
+rules is inconsistent and another stage is consistent (within ``sigmas`` of the
+measured drag area), the predictor follows the stream: its samples fly that stage
+(``predict/stages.py``, ``StageTracker.follow``; ``follow_canopy``).  When no stage is
+consistent (a canopy that collapsed or did not fill), or following is off, an
 inconsistent canopy turns the advice into ``wait`` with the measured and expected drag
 areas as the reason (never ``cut`` on a canopy the stream contradicts).
 

@@ -131,10 +131,15 @@ class Prediction:
         scenario's wind and dispersion).
     stage : str
         The canopy stage the samples fly (its name; ``"stage 0"`` for a single canopy).
+    stage_source : str
+        Where that stage comes from: ``"rules"`` (the scenario's trigger rules on the
+        stream) or ``"stream"`` (the drag area the stream measures: a stage held open
+        or opened by the canopy check, ``predict/stages.py``).
     drag_area_measured, drag_area_expected : float
         The system's drag area measured from the stream (NaN: not checked yet) and the
         one of the stage flown, m^2 (``predict/canopy_check.py``); ``canopy_consistent``:
-        the two agree (an inconsistent canopy makes the advice ``wait``).
+        the two agree (an inconsistent canopy that no stage fits makes the advice
+        ``wait``).
     recommendation, reason : str
         ``cut``, ``wait`` or ``abort``, and why.
     latency, deadline : float
@@ -168,6 +173,7 @@ class Prediction:
     wind_z: float
     wind_source: str
     stage: str
+    stage_source: str
     drag_area_measured: float
     drag_area_expected: float
     canopy_consistent: bool

@@ -29,8 +29,10 @@ by it (``assimilate=False`` keeps them).  Each update
    the deadline less the time kept for the summary (twice the last summary's), up to
    ``max_samples``;
 4. summarises them (``predict/prediction.py``): every prediction states its count;
-5. checks the canopy the samples fly against the drag area the stream measures
-   (``predict/canopy_check.py``): an inconsistent canopy makes the advice ``wait``.
+5. checks the canopy against the drag area the stream measures, before the samples
+   fly (``predict/canopy_check.py``): when the stage of the rules is inconsistent and
+   another stage consistent, the samples fly that one (``follow_canopy``,
+   ``predict/stages.py``); a canopy that is no stage's makes the advice ``wait``.
 
 Reproducible: update ``u``'s sample ``k`` (its pool member and its normal draws) depends
 only on ``(seed, u, k)`` (and, with the filter, on the members the stream before it
@@ -158,7 +160,7 @@ class Predictor:
             StageTracker(scenario, st.line_stretch_time, self._prior_wind)
             if scenario.parachute.stages else None
         )  # fmt: skip
-        self._stage_params: dict[tuple[int, int], tuple[np.ndarray, float]] = {}
+        self._stage_params: dict[tuple[int, int, float], tuple[np.ndarray, float]] = {}
         #: the canopy check (``predict/canopy_check.py``): each stage's drag area and name
         nominal = [stage_params(scenario, k) for k in range(stage_count(scenario))]
         self.canopy_areas = np.array([drag_area(p) for p in nominal])
@@ -253,6 +255,7 @@ class Predictor:
         order = rng.permutation(self.capacity)
         normals = rng.standard_normal((self.capacity, N_NORMALS))
         wind = self.wind()
+        check, followed = self._check_and_follow(est, wind)
         flown: list[_Flown] = []
         n, floor_wall, worst = 0, 0.0, 0.0
         most = min(st.max_samples, self.capacity)
@@ -276,10 +279,11 @@ class Predictor:
         rows = [r for f in flown for r in f.rows]
         censored = np.concatenate([f.censored for f in flown])
         stats = summarise(rows, censored, est.t, float(est.position[1]), self.floor, st)
-        check = self.canopy_check(est, wind)
         stats["recommendation"], stats["reason"] = advice(
             check, self.canopy_names, stats["recommendation"], stats["reason"]
         )
+        if followed:
+            stats["reason"] = f"{followed}; {stats['reason']}"
         mean_wind = np.concatenate([f.wind for f in flown]).mean(axis=0)
         origin = st.time_origin
         if origin != 0.0:  # back on the stream's clock
@@ -295,6 +299,7 @@ class Predictor:
             wind_z=float(mean_wind[2]),
             wind_source="ensemble" if self.filter is not None else _source(wind[2]),
             stage=self.canopy_names[check.flown],
+            stage_source=self._stage_source(),
             drag_area_measured=check.measured,
             drag_area_expected=check.expected,
             canopy_consistent=check.consistent,
@@ -305,6 +310,38 @@ class Predictor:
         )
 
     # ------------------------------------------------------------- the canopy check
+    def _check_and_follow(self, est: Estimate, wind) -> tuple[CanopyCheck, str]:
+        """The canopy check at ``est``, after following the stream to the stage it
+        measures (``follow_canopy``: the stage of the rules inconsistent, another one
+        consistent; ``predict/stages.py``), and what was followed ("" if nothing)."""
+        check = self.canopy_check(est, wind)
+        st = self.settings
+        if check.consistent or self.stages is None or not st.follow_canopy:
+            return check, ""
+        k = check.match
+        fits = judge(check.measured, check.sigma, self.canopy_areas, k, st.canopy_sigmas)
+        if k == check.flown or not fits.consistent:
+            return check, ""  # no stage fits the stream: the advice waits
+        before = self.canopy_names[check.flown]
+        self.stages.follow(k, est, st.canopy_window)
+        if self.filter is not None:
+            self.filter.follow_stages()
+        after = self.canopy_check(est, wind)
+        said = (
+            f"canopy: flying stage {self.canopy_names[k]!r}, which the stream measures "
+            f"(C_D S {check.measured:.3g} m^2, {check.sigma:.2f} log sd), not {before!r} "
+            "flown before"
+        )
+        return after, said
+
+    def _stage_source(self) -> str:
+        """``stage_source``: ``rules`` (the stage the trigger rules open) or ``stream``
+        (the stream measured it: a stage held or opened by :meth:`_check_and_follow`)."""
+        tr = self.stages
+        if tr is None or (tr.held is None and not tr.current.measured):
+            return "rules"
+        return "stream"
+
     def canopy_check(self, est: Estimate, wind) -> CanopyCheck:
         """The stream's drag area against the stage flown (``predict/canopy_check.py``),
         from the last ``canopy_window`` seconds once that stage is fully open for them
@@ -352,7 +389,7 @@ class Predictor:
             return self.pool.params[members], np.zeros(len(members))
         out, left = np.empty((len(members), self.pool.params.shape[1])), np.empty(len(members))
         for a, m in enumerate(members):
-            key = (int(m), opening.index)
+            key = (int(m), opening.index, opening.t)
             if key not in self._stage_params:
                 wind = wind_velocity(
                     sample_environment(self.pool.envs, int(m)), opening.t, opening.height
@@ -377,9 +414,12 @@ class Predictor:
         run.data["stage_t_ls"] = np.full(run.n, tracker.line_stretch_time)
         run.data["stage_t"] = np.full(run.n, tracker.current.t)
         run.data["stage_fill"] = np.asarray(fill_left, dtype=float).copy()
+        if tracker.held is not None:  # the stream held this stage: no later one opens
+            run.data["stage_last"] = np.full(run.n, tracker.held)
         records = [
             {"index": o.index, "name": o.name, "t": o.t, "height": o.height,
-             "airspeed": o.airspeed, "fill_time": o.fill_time, "from_stream": True}
+             "airspeed": o.airspeed, "fill_time": o.fill_time, "from_stream": True,
+             "measured": o.measured}
             for o in tracker.openings
         ]  # fmt: skip
         for j in range(run.n):

@@ -106,6 +106,11 @@ class PredictorSettings:
     canopy_sigmas : float
         The canopy is inconsistent with the stream beyond this many standard deviations
         of the measured ln(C_D S) (and another stage nearer); ``inf``: never.
+    follow_canopy : bool
+        When the stage of the rules is inconsistent and another stage is consistent
+        with the stream (within ``canopy_sigmas``), fly that stage (the default;
+        ``predict/stages.py``, the stage the stream measures); False: keep the stage of
+        the rules and only advise ``wait``.
     threads : int or None
         Threads of the compiled engine (None: numba's default, all cores).
     """
@@ -141,6 +146,7 @@ class PredictorSettings:
     line_stretch_time: float = 0.0
     canopy_window: float = 1.0
     canopy_sigmas: float = 3.0
+    follow_canopy: bool = True
     threads: int | None = None
 
     def __post_init__(self) -> None:
@@ -185,6 +191,8 @@ class PredictorSettings:
         if not (self.canopy_sigmas > 0):  # inf allowed: no check
             raise bad("canopy_sigmas", "must be a positive number (inf: no check)",
                       self.canopy_sigmas)  # fmt: skip
+        if not isinstance(self.follow_canopy, bool):
+            raise bad("follow_canopy", "must be true or false", self.follow_canopy)
         for name in ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v < 0):

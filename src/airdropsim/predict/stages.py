@@ -24,6 +24,18 @@ mean prior steady wind of the predictor's samples (the airspeed the stage opened
 A prediction then starts its samples under the stage found, each with its own
 parameters of it (``integrate.stage_events.opened_stage_params``), and their runs fly
 only the stages still ahead (``stage_opened``).
+
+*The stage the stream measures* (:meth:`StageTracker.follow`).  The rules are what the
+canopy should do; the canopy check (``predict/canopy_check.py``) measures what it does.
+When the check finds the stage of the rules inconsistent and another stage consistent,
+the predictor follows the stream:
+
+* a stage behind the one of the rules (a reefing cutter that did not fire): the stages
+  after it are closed and *held*: no rule opens them again, and the runs open none of
+  them (``stage_last``), since nothing tells when a failed cutter would fire;
+* a stage ahead (a disreef the rules had not reached, or a held stage that opened
+  late): it is opened at the time that makes it fully open at the check window's start
+  (``t - window - fill``), and the rules of the later stages are watched again.
 """
 
 from __future__ import annotations
@@ -42,7 +54,8 @@ __all__ = ["StageOpening", "StageTracker"]
 @dataclass(frozen=True)
 class StageOpening:
     """Stage ``index`` fired at ``t`` (s, the stream's clock) at height ``height`` (m)
-    and airspeed ``airspeed`` (m/s); it is fully open at ``t + fill_time``."""
+    and airspeed ``airspeed`` (m/s); it is fully open at ``t + fill_time``.  ``measured``:
+    the stream measured it (:meth:`StageTracker.follow`) rather than a rule firing it."""
 
     index: int
     name: str
@@ -50,6 +63,8 @@ class StageOpening:
     height: float
     airspeed: float
     fill_time: float
+    #: opened because the stream measured it (:meth:`StageTracker.follow`), not by a rule
+    measured: bool = False
 
 
 class StageTracker:
@@ -72,6 +87,10 @@ class StageTracker:
         self.wind = np.asarray(wind, dtype=float)
         self._last: Estimate | None = None
         self.openings: list[StageOpening] = []
+        #: the stage held open (the stream showed it stay; no rule opens a later one), or None
+        self.held: int | None = None
+        #: how many times the stream revised the stages (:meth:`follow`)
+        self.revisions = 0
 
     @property
     def index(self) -> int:
@@ -94,7 +113,9 @@ class StageTracker:
             # predictor's samples start under the open first stage, as a descent does)
             first = self._opening(0, self.line_stretch_time, est)
             self.openings.append(replace(first, fill_time=0.0))
-        while len(self.openings) < self.count:
+        while len(self.openings) < self.count and (
+            self.held is None or len(self.openings) <= self.held
+        ):
             k = len(self.openings)
             before = self.openings[-1]
             if est.t < before.t + before.fill_time:
@@ -103,6 +124,29 @@ class StageTracker:
             if at is None:
                 return
             self.openings.append(self._opening(k, at, est))
+
+    def follow(self, k: int, est: Estimate, window: float) -> None:
+        """The stream measures stage ``k``, not the stage of the rules (module docstring):
+        close the stages after ``k`` and hold ``k``, or open the stages up to ``k`` so
+        that ``k`` is fully open at ``est.t - window``; ``est``: the estimate the
+        measurement ends at."""
+        k = int(k)
+        if not 0 <= k < self.count or k == self.index:
+            raise ValueError(f"stage {k}: not another stage of the {self.count}")
+        if k < self.index:
+            del self.openings[k + 1 :]
+            self.held = k
+        else:
+            fill = self._opening(k, est.t, est).fill_time
+            at = max(est.t - window - fill, self.openings[-1].t)
+            for i in range(self.index + 1, k + 1):
+                opening = self._opening(i, at, est)
+                self.openings.append(
+                    replace(opening, fill_time=opening.fill_time if i == k else 0.0,
+                            measured=True)
+                )  # fmt: skip
+            self.held = None
+        self.revisions += 1
 
     def _fires_at(self, k: int, est: Estimate, before: StageOpening) -> float | None:
         st = self.scenario.parachute.stages[k]

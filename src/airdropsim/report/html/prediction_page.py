@@ -56,7 +56,7 @@ PREDICT_UNITS = {
 #: Columns that are bookkeeping, not predictions: in the table, not plotted.
 NOT_PLOTTED = (
     "update", "samples", "released", "undecided", "failed", "deadline", "end_n",
-    "canopy_consistent", "stage",
+    "canopy_consistent", "stage", "stage_source",
 )  # fmt: skip
 
 
