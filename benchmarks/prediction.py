@@ -15,16 +15,17 @@ never release are skipped and counted.  Prints
   without a prediction (the ensemble filter's step), the samples per update (median, range)
   and the fraction of updates that met the deadline, with the load average; the updates
   whose canopy check found the canopy inconsistent (false alarms: the truth flights fly
-  the scenario's canopy), and those whose samples followed the stream to another stage
-  than the rules' (false follows; possible only with ``--staged``);
+  the scenario's canopy), and the follows of the stream to another stage than the
+  rules' with the updates flown under a followed stage (false follows; possible only
+  with ``--staged``);
 * at the update one second before each true release: the fraction of flights whose
   median predicted release time is within 0.3 s of the truth, the fraction whose 90 %
   interval contains it, and the fraction whose true end point (impact) lies inside
   the (predictive) 2-sigma ellipse.
 
 With ``--staged`` the vehicle (truth and predictor) has a reefed stage (C_D0 S0 0.3 m^2)
-disreefed 3 s after line stretch to the reference canopy, so the stage rules and the
-stream's follow (``predict/stages.py``) are exercised in turbulence.
+disreefed 3 s after line stretch to the reference canopy, so that a false follow of the
+stream (``predict/stages.py``) in turbulence would show.
 
     python benchmarks/prediction.py [--flights 50] [--deadline-ms 200] [--lead 1.0]
                                     [--predict-from 3.0] [--staged]
@@ -69,6 +70,7 @@ def main() -> None:
         base = staged_scenario(base)
     settings = PredictorSettings(seed=1, model=args.model, deadline=args.deadline_ms / 1000)
     latency, samples, late, observe, flagged, followed = [], [], [], [], [], []
+    follows = 0
     within, covered, inside, content, skipped = [], [], [], [], 0
     load0 = os.getloadavg()
     start, cpu0 = time.perf_counter(), time.process_time()
@@ -97,6 +99,8 @@ def main() -> None:
             followed.append(p.stage_source == "stream")
             if i == check:
                 at = p
+        if pred.stages is not None:
+            follows += pred.stages.revisions
         if at is None:
             skipped += 1
             continue
@@ -127,8 +131,9 @@ def main() -> None:
     print(f"deadline {args.deadline_ms:g} ms met: {1 - np.mean(late):.1%} of updates")
     print(f"canopy check: inconsistent in {sum(flagged)} of {len(flagged)} updates (false "
           "alarms: every truth flight flies the scenario's canopy)")  # fmt: skip
-    print(f"stage followed from the stream: {sum(followed)} of {len(followed)} updates "
-          "(false follows: the truth flights' stages are the rules')")  # fmt: skip
+    print(f"follows of the stream to another stage: {follows}; updates flown under a "
+          f"followed stage: {sum(followed)} of {len(followed)} (false: the truth flights' "
+          "stages are the rules')")  # fmt: skip
     at_floor = np.mean(np.array(samples) <= settings.min_samples)
     print(f"updates at the floor of {settings.min_samples} samples: {at_floor:.1%}")
     print(f"interval content at the checkpoint: median {np.median(content):.0%}")

@@ -99,6 +99,7 @@ def test_a_cutter_that_never_fires_is_flown_reefed_as_if_the_scenario_said_so():
             assert getattr(p, name) == getattr(ref[t], name), (t, name)
         assert p.recommendation == ref[t].recommendation
     assert out[4.4].reason.startswith("canopy: flying stage 'reefed', which the stream")
+    assert "at t = 4.40 s" in out[4.4].reason  # followed at that estimate
     assert "not 'full' flown before" in out[4.4].reason
     # the nominal flight is never followed: its stages are the rules'
     nominal = predictions(staged(3.0), staged(3.0), (1.5, 4.4, 6.0), assimilate=False)
@@ -139,7 +140,8 @@ def test_a_late_disreef_is_followed_back_then_ahead(assimilate):
     assert out[4.4].stage == "reefed" and out[4.4].stage_source == "stream"
     for t in (5.0, 5.4):
         assert out[t].stage == "full" and out[t].stage_source == "stream"
-        assert out[t].canopy_consistent
+        # checked (not NaN): the followed stage is open over the whole window
+        assert out[t].canopy_consistent and out[t].drag_area_measured > 0
     assert out[5.4].drag_area_measured == pytest.approx(FULL, rel=0.05)
     assert out[5.4].recommendation == "cut"
 

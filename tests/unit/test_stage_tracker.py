@@ -151,13 +151,26 @@ def test_a_stage_the_stream_opens_is_fully_open_at_the_window_start_and_the_rule
     tracker.follow(1, est, 0.2)  # the stream measures 'middle' already
     opened = tracker.current
     assert opened.index == 1 and opened.measured and tracker.held is None
-    # its 2 s filling (the scenario's) ends at the window's start, 0.5 - 0.2 s, or as
-    # early as the stage before allows
-    assert opened.t == pytest.approx(max(0.3 - opened.fill_time, 0.0), abs=1e-12)
+    # its 2 s filling would start before line stretch (0 s): it opens there and its
+    # filling is shortened to end at the window's start, 0.5 - 0.2 s
+    assert opened.t == 0.0
+    assert opened.t + opened.fill_time == pytest.approx(0.3, abs=1e-12)
     for e in stream(40, t0=0.6):  # the next rule: 0.5 s after 'middle', once it is open
         tracker.observe(e)
     assert tracker.index == 2 and not tracker.current.measured
-    assert tracker.current.t == pytest.approx(opened.t + opened.fill_time, abs=1e-9)
+    assert tracker.current.t == pytest.approx(opened.t + 0.5, abs=1e-9)
+
+
+def test_a_jump_of_two_stages_opens_the_one_between_with_it():
+    s = staged(MIDDLE, {"name": "full", "trigger": "disreef", "trigger_value": 0.5,
+                        "drag_area": 0.6676})  # fmt: skip
+    tracker, _ = track(s, stream(5))  # t = 0.4 s: 'middle' is due at 1.0 s
+    tracker.follow(2, list(stream(6))[-1], 0.2)  # the stream measures 'full' at 0.5 s
+    between, full = tracker.openings[1], tracker.openings[2]
+    assert [o.index for o in tracker.openings] == [0, 1, 2]  # contiguous by index
+    assert between.measured and full.measured and between.fill_time == 0.0
+    assert between.t == full.t  # passed through at once
+    assert full.t + full.fill_time == pytest.approx(0.3, abs=1e-12)  # the window's start
 
 
 def test_a_held_stage_that_opens_late_is_followed_ahead_again():
@@ -178,3 +191,21 @@ def test_following_the_stage_already_flown_or_none_is_refused():
         tracker.follow(0, list(stream(10))[-1], 1.0)
     with pytest.raises(ValueError, match="not another stage"):
         tracker.follow(2, list(stream(10))[-1], 1.0)
+
+
+def test_a_run_from_a_held_stage_opens_no_later_stage():
+    """``integrate.stage_events._has_stage``: with ``stage_last`` (a run from a stream
+    that held a stage) no stage after it applies; without it, every stage still ahead."""
+    from types import SimpleNamespace
+
+    from airdropsim.integrate.stage_events import _has_stage
+
+    s = staged(MIDDLE, FULL)
+    run = SimpleNamespace(scenarios=[s, s], data={"stage_opened": np.array([0, 0]),
+                                                   "stage_fill": np.zeros(2)})  # fmt: skip
+    idx = np.arange(2)
+    assert _has_stage(1)(run, idx).tolist() == [True, True]
+    assert _has_stage(2)(run, idx).tolist() == [True, True]
+    run.data["stage_last"] = np.array([0, 1])
+    assert _has_stage(1)(run, idx).tolist() == [False, True]
+    assert _has_stage(2)(run, idx).tolist() == [False, False]

@@ -116,8 +116,9 @@ def predict(
         typer.Option(
             "--canopy-sigmas",
             metavar="K",
-            help="the canopy check: advise wait when the stream's drag area lies more than "
-            "K sd from the stage flown, another stage nearer (inf: no check)",
+            help="the canopy check: the stream's drag area more than K sd from the stage "
+            "flown is inconsistent (followed to a stage it fits, else advise wait; inf: no "
+            "check)",
         ),
     ] = 3.0,
     follow_canopy: Annotated[

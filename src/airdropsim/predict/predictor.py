@@ -29,10 +29,12 @@ by it (``assimilate=False`` keeps them).  Each update
    the deadline less the time kept for the summary (twice the last summary's), up to
    ``max_samples``;
 4. summarises them (``predict/prediction.py``): every prediction states its count;
-5. checks the canopy against the drag area the stream measures, before the samples
-   fly (``predict/canopy_check.py``): when the stage of the rules is inconsistent and
-   another stage consistent, the samples fly that one (``follow_canopy``,
-   ``predict/stages.py``); a canopy that is no stage's makes the advice ``wait``.
+5. checks the canopy against the drag area the stream measures
+   (``predict/canopy_check.py``): an inconsistent canopy that no stage fits makes the
+   advice ``wait``.  With canopy stages the check is made as each estimate comes,
+   observed or predicted from (so before step 2): when the stage flown is inconsistent
+   and another stage consistent, the stream is followed to that stage
+   (``follow_canopy``, ``predict/stages.py``), and the samples fly it.
 
 Reproducible: update ``u``'s sample ``k`` (its pool member and its normal draws) depends
 only on ``(seed, u, k)`` (and, with the filter, on the members the stream before it
@@ -171,6 +173,9 @@ class Predictor:
         self._check_params = nominal[0]  # the nominal mass and gravity
         self._check_env = environment(scenario, 1.0)  # the nominal air's density
         self._first_open: float | None = None  # the first stage fully open, s
+        #: the last estimate's time, wind and canopy check, and what it followed
+        self._checked: tuple[float, tuple, CanopyCheck] | None = None
+        self._followed = ""
         #: the ensemble filter of the stream (``predict/assimilate.py``), or None
         self.filter = EnsembleFilter(self, st.ensemble_size) if st.assimilate else None
         #: the pool members an update may fly: the ensemble's, or the whole pool
@@ -236,6 +241,8 @@ class Predictor:
             self.stages.observe(est)
         if self.filter is not None:
             self.filter.step(est)
+        if self.stages is not None and self.settings.follow_canopy:
+            self._follow(est)
 
     def update(self, est: Estimate) -> Prediction:
         """The prediction from the estimate ``est`` (and the history before it).
@@ -254,8 +261,12 @@ class Predictor:
         rng = np.random.default_rng([st.seed, u])
         order = rng.permutation(self.capacity)
         normals = rng.standard_normal((self.capacity, N_NORMALS))
-        wind = self.wind()
-        check, followed = self._check_and_follow(est, wind)
+        if self._checked is not None and self._checked[0] == est.t:
+            _, wind, check = self._checked  # made as the estimate came (:meth:`_follow`)
+        else:
+            wind = self.wind()
+            check = self.canopy_check(est, wind)
+        followed, self._followed = self._followed, ""
         flown: list[_Flown] = []
         n, floor_wall, worst = 0, 0.0, 0.0
         most = min(st.max_samples, self.capacity)
@@ -310,33 +321,34 @@ class Predictor:
         )
 
     # ------------------------------------------------------------- the canopy check
-    def _check_and_follow(self, est: Estimate, wind) -> tuple[CanopyCheck, str]:
-        """The canopy check at ``est``, after following the stream to the stage it
-        measures (``follow_canopy``: the stage of the rules inconsistent, another one
-        consistent; ``predict/stages.py``), and what was followed ("" if nothing)."""
+    def _follow(self, est: Estimate) -> None:
+        """The canopy check as the estimate ``est`` comes (observed or predicted from,
+        so the stage depends on the stream only), and the stream followed to the stage it
+        measures (``follow_canopy``: the stage flown inconsistent, another one consistent;
+        ``predict/stages.py``); the next prediction reports what was followed."""
+        wind = self.wind()
         check = self.canopy_check(est, wind)
         st = self.settings
-        if check.consistent or self.stages is None or not st.follow_canopy:
-            return check, ""
         k = check.match
-        fits = judge(check.measured, check.sigma, self.canopy_areas, k, st.canopy_sigmas)
-        if k == check.flown or not fits.consistent:
-            return check, ""  # no stage fits the stream: the advice waits
-        before = self.canopy_names[check.flown]
-        self.stages.follow(k, est, st.canopy_window)
-        if self.filter is not None:
-            self.filter.follow_stages()
-        after = self.canopy_check(est, wind)
-        said = (
-            f"canopy: flying stage {self.canopy_names[k]!r}, which the stream measures "
-            f"(C_D S {check.measured:.3g} m^2, {check.sigma:.2f} log sd), not {before!r} "
-            "flown before"
-        )
-        return after, said
+        if not check.consistent and k != check.flown:
+            fits = judge(check.measured, check.sigma, self.canopy_areas, k, st.canopy_sigmas)
+            if fits.consistent:  # else no stage fits the stream: the advice waits
+                before = self.canopy_names[check.flown]
+                self.stages.follow(k, est, st.canopy_window)
+                if self.filter is not None:
+                    self.filter.follow_stages()
+                self._followed = (
+                    f"canopy: flying stage {self.canopy_names[k]!r}, which the stream "
+                    f"measures (C_D S {check.measured:.3g} m^2 at t = "
+                    f"{est.t + st.time_origin:.2f} s, {check.sigma:.2f} log sd), not "
+                    f"{before!r} flown before"
+                )
+                check = self.canopy_check(est, wind)
+        self._checked = (est.t, wind, check)
 
     def _stage_source(self) -> str:
         """``stage_source``: ``rules`` (the stage the trigger rules open) or ``stream``
-        (the stream measured it: a stage held or opened by :meth:`_check_and_follow`)."""
+        (the stream measured it: a stage held or opened by :meth:`_follow`)."""
         tr = self.stages
         if tr is None or (tr.held is None and not tr.current.measured):
             return "rules"
@@ -399,6 +411,9 @@ class Predictor:
                     self.pool.scenarios[m], opening.index, opening.t,
                     float(np.linalg.norm(v - wind)),
                 )  # fmt: skip
+                if opening.measured and t_f > 0:  # filled when the stream measured it open
+                    t_f = opening.fill_time
+                    p[L.P_INFL_TF] = t_f  # 0: fully inflated (physics.inflation)
                 self._stage_params[key] = (p, t_f)
             p, t_f = self._stage_params[key]
             out[a], left[a] = p, max(opening.t + t_f - t, 0.0)

@@ -191,7 +191,7 @@ class PredictorSettings:
         if not (self.canopy_sigmas > 0):  # inf allowed: no check
             raise bad("canopy_sigmas", "must be a positive number (inf: no check)",
                       self.canopy_sigmas)  # fmt: skip
-        if not isinstance(self.follow_canopy, bool):
+        if not isinstance(self.follow_canopy, bool | np.bool_):
             raise bad("follow_canopy", "must be true or false", self.follow_canopy)
         for name in ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma"):
             v = np.asarray(getattr(self, name), dtype=float)

@@ -34,8 +34,14 @@ the predictor follows the stream:
   after it are closed and *held*: no rule opens them again, and the runs open none of
   them (``stage_last``), since nothing tells when a failed cutter would fire;
 * a stage ahead (a disreef the rules had not reached, or a held stage that opened
-  late): it is opened at the time that makes it fully open at the check window's start
-  (``t - window - fill``), and the rules of the later stages are watched again.
+  late): it is opened at the time that makes it fully open at the check window's start,
+  ``t - window - fill``, or when the stage before was fully open if that is later (its
+  filling then shortened to end at the window's start: the stream measured it open
+  over the whole window); the stages between are opened with it, and the rules of the
+  later stages are watched again.
+
+A stage the stream held or opened is ``measured``; its samples and filter members fill
+it in the tracker's filling time, not in their own (``Predictor.params_under``).
 """
 
 from __future__ import annotations
@@ -137,14 +143,18 @@ class StageTracker:
             del self.openings[k + 1 :]
             self.held = k
         else:
+            # fully open at the window's start: its filling before it, as far as the stage
+            # before (open since its own opening and filling) leaves room for it
+            start = est.t - window
+            before = self.openings[-1]
             fill = self._opening(k, est.t, est).fill_time
-            at = max(est.t - window - fill, self.openings[-1].t)
+            at = min(max(start - fill, before.t + before.fill_time), est.t)
+            fill = max(min(fill, start - at), 0.0)
             for i in range(self.index + 1, k + 1):
                 opening = self._opening(i, at, est)
                 self.openings.append(
-                    replace(opening, fill_time=opening.fill_time if i == k else 0.0,
-                            measured=True)
-                )  # fmt: skip
+                    replace(opening, fill_time=fill if i == k else 0.0, measured=True)
+                )
             self.held = None
         self.revisions += 1
 
