@@ -60,6 +60,18 @@ def plot_predictions(
     if odd.any():  # the stream contradicts the canopy flown: the advice is wait
         ax_t.plot(t[odd], np.where(np.isfinite(med[odd]), med[odd], t[odd]), "s", mfc="none",
                   color="tab:orange", ms=5, label="canopy inconsistent (advice: wait)")  # fmt: skip
+    changes = [p for q, p in zip(preds, preds[1:], strict=False) if p.stage != q.stage]
+    for i, p in enumerate(changes):  # the canopy stage flown changed at this update
+        followed = p.stage_source == "stream"
+        ax_t.axvline(
+            p.t,
+            color="tab:purple",
+            lw=0.9,
+            ls="-." if followed else ":",
+            label=None if i else "stage flown changes (dash-dot: the stream's)",
+        )
+        ax_t.annotate(p.stage, (p.t, 0.02), xycoords=("data", "axes fraction"),
+                      rotation=90, fontsize=7, color="tab:purple", ha="right")  # fmt: skip
     ax_t.set_xlabel("estimate time t, s")
     ax_t.set_ylabel("predicted release time, s")
     ax_t.set_ylim(float(t.min()) - 0.5, float(np.nanmax(hi)) + 0.5)
