@@ -40,8 +40,11 @@ the predictor follows the stream:
   over the whole window); the stages between are opened with it, and the rules of the
   later stages are watched again.
 
-A stage the stream held or opened is ``measured``; its samples and filter members fill
-it in the tracker's filling time, not in their own (``Predictor.params_under``).
+A stage the stream opened is ``measured``; its samples and filter members fill it in
+the tracker's filling time, not in their own (``Predictor.params_under``).  Its height
+and airspeed are those of the estimate the measurement ends at (up to a second after
+the opening time: the wind is read 10-25 m off, the filling's growth exponent at that
+airspeed).
 """
 
 from __future__ import annotations
@@ -119,9 +122,7 @@ class StageTracker:
             # predictor's samples start under the open first stage, as a descent does)
             first = self._opening(0, self.line_stretch_time, est)
             self.openings.append(replace(first, fill_time=0.0))
-        while len(self.openings) < self.count and (
-            self.held is None or len(self.openings) <= self.held
-        ):
+        while self.held is None and len(self.openings) < self.count:  # held: no rule fires
             k = len(self.openings)
             before = self.openings[-1]
             if est.t < before.t + before.fill_time:
