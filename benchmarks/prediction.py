@@ -25,10 +25,15 @@ never release are skipped and counted.  Prints
 
 With ``--staged`` the vehicle (truth and predictor) has a reefed stage (C_D0 S0 0.3 m^2)
 disreefed 3 s after line stretch to the reference canopy, so that a false follow of the
-stream (``predict/stages.py``) in turbulence would show.
+stream (``predict/stages.py``) in turbulence would show.  With ``--failed-cutter`` the
+predictor has those two stages but the truth flights keep the reefed one (their cutter
+never fires): it counts the flights whose predictor followed the stream to 'reefed' by
+the checkpoint, and scores the predictions against the truth under it.
+``--turbulence`` sets ``wind.turbulence`` (default moderate).
 
     python benchmarks/prediction.py [--flights 50] [--deadline-ms 200] [--lead 1.0]
-                                    [--predict-from 3.0] [--staged]
+                                    [--predict-from 3.0] [--staged | --failed-cutter]
+                                    [--turbulence none|light|moderate|severe]
 """
 
 from __future__ import annotations
@@ -46,13 +51,15 @@ from airdropsim.scenario.load import reference_scenario, validate
 TRUTH_SEED = 1000
 
 
-def staged_scenario(base):
-    """``base`` with a reefed first stage disreefed 3 s after line stretch (``--staged``)."""
+def staged_scenario(base, disreef: bool = True):
+    """``base`` with a reefed first stage disreefed 3 s after line stretch (``--staged``),
+    or (``disreef=False``) the reefed stage only: a cutter that never fires."""
     d = base.to_dict()
-    d["parachute"]["stages"] = [
-        {"name": "reefed", "drag_area": 0.3},
-        {"name": "full", "trigger": "disreef", "trigger_value": 3.0, "drag_area": 0.6676},
-    ]
+    d["parachute"]["stages"] = [{"name": "reefed", "drag_area": 0.3}]
+    if disreef:
+        d["parachute"]["stages"].append(
+            {"name": "full", "trigger": "disreef", "trigger_value": 3.0, "drag_area": 0.6676}
+        )
     return validate(d)
 
 
@@ -64,10 +71,16 @@ def main() -> None:
     ap.add_argument("--model", default="multibody")
     ap.add_argument("--predict-from", type=float, default=3.0, help="s before the release")
     ap.add_argument("--staged", action="store_true", help="a reefed stage disreefed at 3 s")
+    ap.add_argument("--failed-cutter", action="store_true",
+                    help="the predictor's stages, the truth's cutter never firing")  # fmt: skip
+    ap.add_argument("--turbulence", default="moderate")
     args = ap.parse_args()
-    base = reference_scenario(["wind.turbulence=moderate"])
-    if args.staged:
+    base = reference_scenario([f"wind.turbulence={args.turbulence}"])
+    truth_base = base
+    if args.staged or args.failed_cutter:
+        truth_base = staged_scenario(base, disreef=not args.failed_cutter)
         base = staged_scenario(base)
+    reefed_at_check = []
     settings = PredictorSettings(seed=1, model=args.model, deadline=args.deadline_ms / 1000)
     latency, samples, late, observe, flagged, followed = [], [], [], [], [], []
     follows = 0
@@ -75,7 +88,7 @@ def main() -> None:
     load0 = os.getloadavg()
     start, cpu0 = time.perf_counter(), time.process_time()
     for k in range(args.flights):
-        f = truth_flight(base, TRUTH_SEED, k, args.model)
+        f = truth_flight(truth_base, TRUTH_SEED, k, args.model)
         if f is None:
             skipped += 1
             continue
@@ -104,6 +117,7 @@ def main() -> None:
         if at is None:
             skipped += 1
             continue
+        reefed_at_check.append(at.stage == "reefed" and at.stage_source == "stream")
         within.append(abs(at.release_t - f.release_t) <= 0.3)
         covered.append(at.release_t_lo <= f.release_t <= at.release_t_hi)
         content.append(at.release_t_content)
@@ -130,10 +144,13 @@ def main() -> None:
     print(f"samples per update: median {int(np.median(samples))}, {min(samples)}..{max(samples)}")
     print(f"deadline {args.deadline_ms:g} ms met: {1 - np.mean(late):.1%} of updates")
     print(f"canopy check: inconsistent in {sum(flagged)} of {len(flagged)} updates (false "
-          "alarms: every truth flight flies the scenario's canopy)")  # fmt: skip
+          "alarms unless --failed-cutter: the truth flies the scenario's canopy)")  # fmt: skip
     print(f"follows of the stream to another stage: {follows}; updates flown under a "
-          f"followed stage: {sum(followed)} of {len(followed)} (false: the truth flights' "
-          "stages are the rules')")  # fmt: skip
+          f"followed stage: {sum(followed)} of {len(followed)} (false unless --failed-cutter: "
+          "the truth flights' stages are the rules')")  # fmt: skip
+    if args.failed_cutter:
+        print(f"failed cutter: flying 'reefed' from the stream at the checkpoint in "
+              f"{sum(reefed_at_check)} of {n} flights")  # fmt: skip
     at_floor = np.mean(np.array(samples) <= settings.min_samples)
     print(f"updates at the floor of {settings.min_samples} samples: {at_floor:.1%}")
     print(f"interval content at the checkpoint: median {np.median(content):.0%}")
