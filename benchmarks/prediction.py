@@ -83,7 +83,7 @@ def main() -> None:
     reefed_at_check = []
     settings = PredictorSettings(seed=1, model=args.model, deadline=args.deadline_ms / 1000)
     latency, samples, late, observe, flagged, followed = [], [], [], [], [], []
-    follows = 0
+    follows, followed_flights = 0, []
     within, covered, inside, content, skipped = [], [], [], [], 0
     load0 = os.getloadavg()
     start, cpu0 = time.perf_counter(), time.process_time()
@@ -114,6 +114,7 @@ def main() -> None:
                 at = p
         if pred.stages is not None:
             follows += pred.stages.revisions
+            followed_flights.append(pred.stages.revisions)
         if at is None:
             skipped += 1
             continue
@@ -148,6 +149,11 @@ def main() -> None:
     print(f"follows of the stream to another stage: {follows}; updates flown under a "
           f"followed stage: {sum(followed)} of {len(followed)} (false unless --failed-cutter: "
           "the truth flights' stages are the rules')")  # fmt: skip
+    if followed_flights:
+        once = sum(r == 1 for r in followed_flights)
+        more = sum(r > 1 for r in followed_flights)
+        print(f"flights that followed the stream before their release: once {once}, more "
+              f"than once {more}, of {len(followed_flights)}")  # fmt: skip
     if args.failed_cutter:
         print(f"failed cutter: flying 'reefed' from the stream at the checkpoint in "
               f"{sum(reefed_at_check)} of {n} flights")  # fmt: skip
