@@ -35,6 +35,7 @@ from airdropsim.models import layout as L
 from airdropsim.models.stages import (
     stage_count,
     stage_inflation,
+    stage_name,
     stage_opening_estimate,
     stage_params,
     trigger_set,
@@ -192,7 +193,7 @@ def _trigger_rows(k: int):
 def _trigger_reason(k: int):
     def reason(run, j: int) -> str:
         st = run.scenarios[j].parachute.stages[k]
-        name = st.name or f"stage {k}"
+        name = stage_name(run.scenarios[j], k)
         unit = TRIGGER_UNITS[st.trigger]
         return f"stage {k} ({name}) {st.trigger} trigger at {st.trigger_value:g} {unit}"
 

@@ -27,6 +27,7 @@ __all__ = [
     "StageInflation",
     "TRIGGER_CRITERIA",
     "stage_count",
+    "stage_name",
     "trigger_set",
     "trigger_time",
     "stage_inflation",
@@ -39,6 +40,13 @@ __all__ = [
 def stage_count(scenario: Scenario) -> int:
     """Number of canopy stages (1: the single canopy)."""
     return max(1, len(scenario.parachute.stages))
+
+
+def stage_name(scenario: Scenario, k: int) -> str:
+    """Stage ``k``'s name: its ``name``, else ``"stage k"`` (``"stage 0"``: the single
+    canopy)."""
+    stages = scenario.parachute.stages
+    return stages[k].name if stages and stages[k].name else f"stage {k}"
 
 
 def stage_scenario(scenario: Scenario, k: int) -> Scenario:
@@ -114,7 +122,7 @@ def stage_inflation(scenario: Scenario, k: int, speed: float) -> StageInflation:
             t_f, f0 = 0.0, 0.0
     return StageInflation(
         index=k,
-        name=(st.name if st and st.name else f"stage {k}"),
+        name=stage_name(scenario, k),
         trigger=st.trigger if st else "line_stretch",
         trigger_value=st.trigger_value if st else 0.0,
         drag_area=area,

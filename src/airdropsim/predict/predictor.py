@@ -67,7 +67,7 @@ from airdropsim.models import layout as L
 from airdropsim.models.air import environment, turbulence_settings
 from airdropsim.models.pointmass import drag_area
 from airdropsim.models.registry import MODELS, get_model
-from airdropsim.models.stages import stage_count, stage_inflation, stage_params
+from airdropsim.models.stages import stage_count, stage_inflation, stage_name, stage_params
 from airdropsim.physics.environment import air_density, sample_environment, wind_velocity
 from airdropsim.physics.wind import W_FROM_HEADING, W_SPEED
 from airdropsim.predict.assimilate import EnsembleFilter
@@ -166,9 +166,7 @@ class Predictor:
         #: the canopy check (``predict/canopy_check.py``): each stage's drag area and name
         nominal = [stage_params(scenario, k) for k in range(stage_count(scenario))]
         self.canopy_areas = np.array([drag_area(p) for p in nominal])
-        self.canopy_names = [
-            st.name or f"stage {k}" for k, st in enumerate(scenario.parachute.stages)
-        ] or ["stage 0"]
+        self.canopy_names = [stage_name(scenario, k) for k in range(stage_count(scenario))]
         self._check_gust = float(max(dryden.get(k, 0.0) for k in ("sigma_u", "sigma_v", "sigma_w")))
         self._check_params = nominal[0]  # the nominal mass and gravity
         self._check_env = environment(scenario, 1.0)  # the nominal air's density

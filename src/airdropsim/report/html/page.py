@@ -20,6 +20,7 @@ fails).
 from __future__ import annotations
 
 import base64
+import contextlib
 import gzip
 import html
 import json
@@ -201,13 +202,11 @@ def _plotly_packed(bundle: str = "full") -> str:
     else:
         raw = CARTESIAN_JS.read_bytes()
     text = base64.b64encode(gzip.compress(raw, compresslevel=9, mtime=0)).decode("ascii")
-    try:
+    with contextlib.suppress(OSError):  # no cache folder: pack again next time
         base.mkdir(parents=True, exist_ok=True)
         tmp = cached.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(text, encoding="ascii")
         tmp.replace(cached)
-    except OSError:
-        pass  # no cache folder: pack again next time
     return text
 
 
