@@ -28,7 +28,11 @@ disreefed 3 s after line stretch to the reference canopy, so that a false follow
 stream (``predict/stages.py``) in turbulence would show.  With ``--failed-cutter`` the
 predictor has those two stages but the truth flights keep the reefed one (their cutter
 never fires): it counts the flights whose predictor followed the stream to 'reefed' by
-the checkpoint, and scores the predictions against the truth under it.
+the checkpoint, and scores the predictions against the truth under it.  In the same
+run a second predictor per flight, with ``follow_canopy`` off (it keeps the rules'
+stage and says ``wait`` while the canopy is inconsistent), observes the same estimates
+and predicts at the checkpoint only: its scores there, and both predictors' advice at
+the last update up to the true release, are printed beside each other.
 ``--turbulence`` sets ``wind.turbulence`` (default moderate).
 
     python benchmarks/prediction.py [--flights 50] [--deadline-ms 200] [--lead 1.0]
@@ -63,6 +67,19 @@ def staged_scenario(base, disreef: bool = True):
     return validate(d)
 
 
+def held_advice(held, tel, check, stop, at_check):
+    """Advice of the not-following predictor at the last update up to the release.
+
+    It has predicted at the checkpoint (``at_check``); the estimates between are
+    observed, the last one predicted from.
+    """
+    if stop - 1 <= check:
+        return at_check.recommendation
+    for i in range(check + 1, stop - 1):
+        held.observe(tel[i])
+    return held.update(tel[stop - 1]).recommendation
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--flights", type=int, default=50)
@@ -81,6 +98,11 @@ def main() -> None:
         truth_base = staged_scenario(base, disreef=not args.failed_cutter)
         base = staged_scenario(base)
     reefed_at_check = []
+    baseline = {"within": [], "covered": [], "inside": [], "advice": []}
+    advice_at_release = []
+    no_follow = PredictorSettings(
+        seed=1, model=args.model, deadline=args.deadline_ms / 1000, follow_canopy=False
+    )
     settings = PredictorSettings(seed=1, model=args.model, deadline=args.deadline_ms / 1000)
     latency, samples, late, observe, flagged, followed = [], [], [], [], [], []
     follows, followed_flights = 0, []
@@ -98,6 +120,7 @@ def main() -> None:
         check = int(np.searchsorted(tel.t, f.release_t - args.lead, side="right")) - 1
         first = int(np.searchsorted(tel.t, f.release_t - args.predict_from, side="left"))
         at = None
+        last = None
         for i in range(stop):
             if i < min(first, check):
                 t0 = time.perf_counter()
@@ -112,6 +135,7 @@ def main() -> None:
             followed.append(p.stage_source == "stream")
             if i == check:
                 at = p
+            last = p
         if pred.stages is not None:
             follows += pred.stages.revisions
             followed_flights.append(pred.stages.revisions)
@@ -119,6 +143,16 @@ def main() -> None:
             skipped += 1
             continue
         reefed_at_check.append(at.stage == "reefed" and at.stage_source == "stream")
+        if args.failed_cutter:
+            advice_at_release.append(last.recommendation)
+            held = Predictor(base, no_follow)
+            for i in range(check):
+                held.observe(tel[i])
+            b = held.update(tel[check])
+            baseline["within"].append(abs(b.release_t - f.release_t) <= 0.3)
+            baseline["covered"].append(b.release_t_lo <= f.release_t <= b.release_t_hi)
+            baseline["inside"].append(b.sigma_distance(f.end_x, f.end_z) <= 2.0)
+            baseline["advice"].append(held_advice(held, tel, check, stop, b))
         within.append(abs(at.release_t - f.release_t) <= 0.3)
         covered.append(at.release_t_lo <= f.release_t <= at.release_t_hi)
         content.append(at.release_t_content)
@@ -157,6 +191,14 @@ def main() -> None:
     if args.failed_cutter:
         print(f"failed cutter: flying 'reefed' from the stream at the checkpoint in "
               f"{sum(reefed_at_check)} of {n} flights")  # fmt: skip
+        for name, adv in (("following", advice_at_release), ("not following", baseline["advice"])):
+            counts = {a: adv.count(a) for a in ("cut", "wait", "abort")}
+            print(f"  advice at the last update up to the true release, {name} the "
+                  f"stream: {counts}")  # fmt: skip
+        print("  at the checkpoint, not following the stream (same flights and estimates): "
+              f"within 0.3 s {np.mean(baseline['within']):.0%}, interval holds the truth "
+              f"{np.mean(baseline['covered']):.0%}, end point inside 2 sigma "
+              f"{np.mean(baseline['inside']):.0%}")  # fmt: skip
     at_floor = np.mean(np.array(samples) <= settings.min_samples)
     print(f"updates at the floor of {settings.min_samples} samples: {at_floor:.1%}")
     print(f"interval content at the checkpoint: median {np.median(content):.0%}")

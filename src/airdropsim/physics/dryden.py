@@ -29,7 +29,6 @@ import math
 
 import numba
 import numpy as np
-from scipy.linalg import solve_continuous_lyapunov
 
 __all__ = [
     "FT",
@@ -206,30 +205,78 @@ def _expm_small(m):
     return result
 
 
+@numba.njit(cache=True, nogil=True)
 def _discretize(a, b, dt):
     """Exact discretisation of dx = A x dt + B dW (unit-intensity W) over ``dt``.
 
     Returns the transition matrix ``expm(A dt)`` and the covariance of the integrated
-    noise ``int_0^dt expm(A s) B B^T expm(A^T s) ds`` (Van Loan, 1978).
+    noise ``int_0^dt expm(A s) B B^T expm(A^T s) ds`` (Van Loan, 1978), symmetrised.
     """
     m = a.shape[0]
     block = np.zeros((2 * m, 2 * m))
-    block[:m, :m] = -a
-    block[:m, m:] = b @ b.T
-    block[m:, m:] = a.T
-    exp_block = _expm_small(block * dt)
-    phi = exp_block[m:, m:].T
-    cov = phi @ exp_block[:m, m:]
+    for i in range(m):
+        for j in range(m):
+            bbt = 0.0
+            for k in range(b.shape[1]):
+                bbt += b[i, k] * b[j, k]
+            block[i, j] = -a[i, j] * dt
+            block[i, m + j] = bbt * dt
+            block[m + i, m + j] = a[j, i] * dt
+    exp_block = _expm_small(block)
+    phi = np.empty((m, m))
+    for i in range(m):
+        for j in range(m):
+            phi[i, j] = exp_block[m + j, m + i]
+    cov = np.empty((m, m))
+    for i in range(m):
+        for j in range(m):
+            acc = 0.0
+            for k in range(m):
+                acc += phi[i, k] * exp_block[k, m + j]
+            cov[i, j] = acc
     return phi, 0.5 * (cov + cov.T)
 
 
-def _covariance_root(cov):
-    """A matrix S with S S^T = cov, for a symmetric positive semi-definite ``cov``."""
-    values, vectors = np.linalg.eigh(cov)
-    return vectors * np.sqrt(np.clip(values, 0.0, None))
+@numba.njit(cache=True, nogil=True)
+def _cholesky_small(cov):
+    """Lower-triangular ``S`` with ``S S^T = cov`` (1x1 or 2x2, positive semi-definite).
+
+    A closed-form Cholesky root: unique (positive diagonal) and made of IEEE operations
+    only, so the gust series does not depend on the LAPACK build's choice of
+    eigenvector signs.  A pivot below zero from round-off is taken as zero.
+    """
+    m = cov.shape[0]
+    root = np.zeros((m, m))
+    root[0, 0] = math.sqrt(max(cov[0, 0], 0.0))
+    if m == 2:
+        if root[0, 0] > 0.0:
+            root[1, 0] = cov[1, 0] / root[0, 0]
+        root[1, 1] = math.sqrt(max(cov[1, 1] - root[1, 0] ** 2, 0.0))
+    return root
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
+def _stationary_root(a, b):
+    """Diagonal root of the stationary state covariance of the shaping filter (A, B).
+
+    The covariance ``P`` solves ``A P + P A^T + B B^T = 0``; for the two filters of
+    this module it is diagonal in closed form: ``P = b^2 / (2 / tau) = sigma_u^2`` for
+    the first-order filter, and ``P = diag(1 / (4 r^3), 1 / (4 r))`` (``r = 1 / tau``)
+    for the second-order one in controllable canonical form.  The root is
+    ``diag(sqrt(P))``.
+    """
+    m = a.shape[0]
+    root = np.zeros((m, m))
+    if m == 1:
+        root[0, 0] = math.sqrt(b[0, 0] * b[0, 0] / (-2.0 * a[0, 0]))
+    else:
+        rate = -0.5 * a[1, 1]
+        root[0, 0] = math.sqrt(1.0 / (4.0 * rate**3))
+        root[1, 1] = math.sqrt(1.0 / (4.0 * rate))
+    return root
+
+
+@numba.njit(cache=True, nogil=True)
 def _run_filter(phi, noise_root, out, x0, noise):
     """Outputs ``out . x_k`` of ``x_{k+1} = phi x_k + noise_root noise_k`` from ``x0``."""
     m = x0.shape[0]
@@ -253,14 +300,28 @@ def _run_filter(phi, noise_root, out, x0, noise):
     return y
 
 
+@numba.njit(cache=True, nogil=True)
+def _filter_output(a, b, c, dt, start, noise):
+    """Stationary sampled output of the filter (A, B, C) from unit normal draws.
+
+    ``start`` (m) draws the initial state from the stationary distribution; row k of
+    ``noise`` (n - 1, m) drives step k.  Compiled end to end (no scipy per sample).
+    """
+    phi, cov = _discretize(a, b, dt)
+    root = _stationary_root(a, b)
+    m = a.shape[0]
+    x0 = np.empty(m)
+    for i in range(m):
+        x0[i] = root[i, i] * start[i]
+    return _run_filter(phi, _cholesky_small(cov), c, x0, noise)
+
+
 def _sample_component(rng, n, dt, a, b, c):
     """Stationary sampled output of the filter (A, B, C), n samples at spacing dt."""
-    phi, cov = _discretize(a, b, dt)
-    stationary = solve_continuous_lyapunov(a, -(b @ b.T))
     m = a.shape[0]
-    x0 = _covariance_root(stationary) @ rng.standard_normal(m)
+    start = rng.standard_normal(m)
     noise = rng.standard_normal((n - 1, m))
-    return _run_filter(phi, _covariance_root(cov), c, x0, noise)
+    return _filter_output(a, b, c, float(dt), start, noise)
 
 
 def dryden_series(rng, duration, dt, airspeed, params):
@@ -303,8 +364,11 @@ def dryden_series(rng, duration, dt, airspeed, params):
     discretised exactly (Van Loan, 1978): the transition matrix ``expm(A dt)`` and the
     covariance of the noise integrated over a step.  This accounts for the ``1/dt``
     variance of sampled white noise, and the state starts from the stationary
-    distribution, so every sample has exactly the Dryden covariance and the series has
-    no start-up transient.  The one-sided spectra (per Hz) of the samples are the
+    distribution (its covariance in closed form, :func:`_stationary_root`), so every
+    sample has exactly the Dryden covariance and the series has no start-up transient.
+    The step noise enters through the Cholesky root of its covariance.  Both roots are
+    unique and made of IEEE operations, so a seed gives the same series on any LAPACK
+    build; the whole filter runs compiled.  The one-sided spectra (per Hz) of the samples are the
     aliased versions of ``S_u(f) = 4 sigma_u**2 (L_u/V) / (1 + (2 pi f L_u/V)**2)`` and
     ``S_w(f) = 2 sigma_w**2 (L_w/V) (1 + 3 (2 pi f L_w/V)**2) / (1 + (2 pi f L_w/V)**2)**2``.
 
