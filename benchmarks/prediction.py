@@ -31,8 +31,9 @@ never fires): it counts the flights whose predictor followed the stream to 'reef
 the checkpoint, and scores the predictions against the truth under it.  In the same
 run a second predictor per flight, with ``follow_canopy`` off (it keeps the rules'
 stage and says ``wait`` while the canopy is inconsistent), observes the same estimates
-and predicts at the checkpoint only: its scores there, and both predictors' advice at
-the last update up to the true release, are printed beside each other.
+and predicts at the same ones (so with the same seeds): its scores at the checkpoint,
+and both predictors' advice at the last update up to the true release, are printed
+beside each other.  Its time is not in the latency, wall and CPU figures.
 ``--turbulence`` sets ``wind.turbulence`` (default moderate).
 
     python benchmarks/prediction.py [--flights 50] [--deadline-ms 200] [--lead 1.0]
@@ -67,19 +68,6 @@ def staged_scenario(base, disreef: bool = True):
     return validate(d)
 
 
-def held_advice(held, tel, check, stop, at_check):
-    """Advice of the not-following predictor at the last update up to the release.
-
-    It has predicted at the checkpoint (``at_check``); the estimates between are
-    observed, the last one predicted from.
-    """
-    if stop - 1 <= check:
-        return at_check.recommendation
-    for i in range(check + 1, stop - 1):
-        held.observe(tel[i])
-    return held.update(tel[stop - 1]).recommendation
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--flights", type=int, default=50)
@@ -98,7 +86,8 @@ def main() -> None:
         truth_base = staged_scenario(base, disreef=not args.failed_cutter)
         base = staged_scenario(base)
     reefed_at_check = []
-    baseline = {"within": [], "covered": [], "inside": [], "advice": []}
+    baseline = {k: [] for k in ("within", "covered", "inside", "advice", "same", "unfollowed")}
+    baseline_time = []  # wall, CPU of the not-following predictor (taken off the totals)
     advice_at_release = []
     no_follow = PredictorSettings(
         seed=1, model=args.model, deadline=args.deadline_ms / 1000, follow_canopy=False
@@ -115,18 +104,27 @@ def main() -> None:
             skipped += 1
             continue
         pred = Predictor(base, settings)
+        held = Predictor(base, no_follow) if args.failed_cutter else None
         tel = f.telemetry
         stop = int(np.searchsorted(tel.t, f.release_t, side="right"))
         check = int(np.searchsorted(tel.t, f.release_t - args.lead, side="right")) - 1
         first = int(np.searchsorted(tel.t, f.release_t - args.predict_from, side="left"))
-        at = None
-        last = None
+        at = last = held_at = held_last = None
         for i in range(stop):
             if i < min(first, check):
                 t0 = time.perf_counter()
                 pred.observe(tel[i])
                 observe.append(time.perf_counter() - t0)
+                if held is not None:
+                    c0, w0 = time.process_time(), time.perf_counter()
+                    held.observe(tel[i])
+                    baseline_time += [time.perf_counter() - w0, time.process_time() - c0]
                 continue
+            if held is not None:  # the same updates, so the same seeds (predictor.py)
+                c0, w0 = time.process_time(), time.perf_counter()
+                held_last = held.update(tel[i])
+                held_at = held_last if i == check else held_at
+                baseline_time += [time.perf_counter() - w0, time.process_time() - c0]
             p = pred.update(tel[i])
             latency.append(p.latency)
             samples.append(p.samples)
@@ -142,17 +140,19 @@ def main() -> None:
         if at is None:
             skipped += 1
             continue
-        reefed_at_check.append(at.stage == "reefed" and at.stage_source == "stream")
-        if args.failed_cutter:
+        at_followed = at.stage_source == "stream"
+        reefed_at_check.append(at.stage == "reefed" and at_followed)
+        if held is not None:
+            b = held_at
             advice_at_release.append(last.recommendation)
-            held = Predictor(base, no_follow)
-            for i in range(check):
-                held.observe(tel[i])
-            b = held.update(tel[check])
             baseline["within"].append(abs(b.release_t - f.release_t) <= 0.3)
             baseline["covered"].append(b.release_t_lo <= f.release_t <= b.release_t_hi)
             baseline["inside"].append(b.sigma_distance(f.end_x, f.end_z) <= 2.0)
-            baseline["advice"].append(held_advice(held, tel, check, stop, b))
+            baseline["advice"].append(held_last.recommendation)
+            baseline["same"].append(
+                (b.release_t, b.samples) == (at.release_t, at.samples) and not at_followed
+            )
+            baseline["unfollowed"].append(not at_followed)
         within.append(abs(at.release_t - f.release_t) <= 0.3)
         covered.append(at.release_t_lo <= f.release_t <= at.release_t_hi)
         content.append(at.release_t_content)
@@ -164,6 +164,8 @@ def main() -> None:
             flush=True,
         )
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu0
+    wall -= sum(baseline_time[0::2])
+    cpu -= sum(baseline_time[1::2])
     lat = np.array(latency) * 1000
     n = len(within)
     print(f"\n{n} flights scored, {skipped} skipped; {len(lat)} updates in {wall:.0f} s "
@@ -195,10 +197,13 @@ def main() -> None:
             counts = {a: adv.count(a) for a in ("cut", "wait", "abort")}
             print(f"  advice at the last update up to the true release, {name} the "
                   f"stream: {counts}")  # fmt: skip
-        print("  at the checkpoint, not following the stream (same flights and estimates): "
-              f"within 0.3 s {np.mean(baseline['within']):.0%}, interval holds the truth "
-              f"{np.mean(baseline['covered']):.0%}, end point inside 2 sigma "
+        print("  at the checkpoint, not following the stream (same flights, estimates and "
+              f"updates): within 0.3 s {np.mean(baseline['within']):.0%}, interval holds "
+              f"the truth {np.mean(baseline['covered']):.0%}, end point inside 2 sigma "
               f"{np.mean(baseline['inside']):.0%}")  # fmt: skip
+        print(f"  flights not yet followed at the checkpoint: {sum(baseline['unfollowed'])}; "
+              f"of them, the same median and sample count in both: {sum(baseline['same'])} "
+              "(each adapts its own sample count to the deadline)")  # fmt: skip
     at_floor = np.mean(np.array(samples) <= settings.min_samples)
     print(f"updates at the floor of {settings.min_samples} samples: {at_floor:.1%}")
     print(f"interval content at the checkpoint: median {np.median(content):.0%}")

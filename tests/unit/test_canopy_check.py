@@ -7,7 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from airdropsim.predict.canopy_check import MODEL_SIGMA, advice, judge, measure_drag_area
+from airdropsim.predict.canopy_check import (
+    MODEL_SIGMA,
+    advice,
+    judge,
+    measure_drag_area,
+    stage_sigmas,
+)
 
 M, G, RHO = 6.3, 9.80665, 1.17
 NO_WIND_COV = np.zeros((2, 2))
@@ -70,7 +76,7 @@ def test_too_short_a_window_or_no_airspeed_is_not_checked():
         (0.31, 0.1, 0, True, 0),
         (0.55, 0.1, 1, True, 1),  # between the two, nearer the full canopy (2.0 sigma)
         (0.40, 0.1, 1, False, 0),  # nearer the reefed one, 5.2 sigma off the full one
-        (0.40, 0.2, 1, True, 0),  # the same in gusts: 2.6 sigma, not evidence enough
+        (0.40, 0.2, 1, True, 0),  # the same in gusts: 2.3 sigma, not evidence enough
         (1.20, 0.1, 1, False, 1),  # far off (5.8 sigma), no stage nearer: still flagged
         (0.10, 0.1, 0, False, 0),  # a collapsed reefed canopy: 11 sigma off, none nearer
     ],
@@ -110,3 +116,53 @@ def test_an_inconsistent_canopy_makes_the_advice_wait_and_says_why():
     assert "is no stage's: not 'reefed''s 0.3 m^2" in advice(collapsed, names, "cut", "x")[1]
     single = judge(0.40, 0.1, np.array([0.67]), 0, 3.0)
     assert "is not the canopy's 0.67 m^2" in advice(single, ["stage 0"], "cut", "x")[1]
+
+
+def _airspeeds(v0, accel, gust):
+    """Measured drag area and log sigma of a window, with its airspeed and force."""
+    t, v = window(v0, accel)
+    area, sigma = measure_drag_area(t, v, M, G, RHO, np.zeros(3), NO_WIND_COV, gust)
+    force = M * np.linalg.norm(np.asarray(accel) - np.array([0.0, -G, 0.0]))
+    return area, sigma, float(np.linalg.norm(v0)), force
+
+
+@pytest.mark.parametrize(
+    ("v0", "accel"),
+    [
+        ([0.0, -17.0, 0.0], [0.0, 0.0, 0.0]),  # a downdraft under the full canopy
+        ([2.0, -7.0, 0.0], [0.0, 0.0, 0.0]),  # an updraft
+        ([0.0, -35.0, 0.0], [0.0, -0.95 * G, 0.0]),  # a collapse: 5 % of m g, accelerating
+    ],
+)
+def test_each_stage_is_judged_by_its_airspeed_residual(v0, accel):
+    """Independent formulation, in airspeed instead of ln(C_D S): without the floor the
+    distance of stage k in its own sigmas is exactly ``|V - V_k| / sigma_V``, ``V_k``
+    the airspeed at which stage k gives the measured force (gust sd 2.4 m/s, no wind
+    error, an exact line so no fit noise)."""
+    measured, sigma, speed, force = _airspeeds(v0, accel, 2.4)
+    areas = np.array([0.30, 0.67, 1.5])
+    each = stage_sigmas(measured, sigma, areas)
+    for area, sd in zip(areas, each, strict=True):
+        v_k = math.sqrt(2 * force / (RHO * area))
+        airspeed_part = math.sqrt(sd**2 - MODEL_SIGMA**2)
+        off = abs(math.log(area / measured)) / airspeed_part
+        assert off == pytest.approx(abs(speed - v_k) / 2.4, rel=1e-9)
+    assert stage_sigmas(measured, sigma, np.array([measured]))[0] == pytest.approx(sigma)
+
+
+def test_gusts_of_two_sigma_are_not_taken_for_another_canopy_but_a_collapse_is():
+    """Moderate turbulence, gust sd 2.4 m/s, the full canopy's 12 m/s: a 5 m/s downdraft
+    (17 m/s through the ground, half the drag area) and a 5 m/s updraft (7 m/s, three
+    times it) are 2.1 sigma_V events, consistent at the default 3 sigmas; a canopy that
+    collapsed (the force 5 % of m g at 35 m/s) is 13 sigma_V off.  In calm air the same
+    downdraft reading is a smaller canopy."""
+    full = 2 * M * G / (RHO * 12.0**2)
+    areas = np.array([0.45 * full, full])
+    for v0 in ([0.0, -17.0, 0.0], [0.0, -7.0, 0.0]):
+        measured, sigma, _, _ = _airspeeds(v0, [0.0, 0.0, 0.0], 2.4)
+        assert judge(measured, sigma, areas, 1, 3.0).consistent
+    measured, sigma, _, _ = _airspeeds([0.0, -35.0, 0.0], [0.0, -0.95 * G, 0.0], 2.4)
+    collapsed = judge(measured, sigma, areas, 1, 3.0)
+    assert not collapsed.consistent and collapsed.match == 0
+    calm, calm_sigma, _, _ = _airspeeds([0.0, -17.0, 0.0], [0.0, 0.0, 0.0], 0.0)
+    assert not judge(calm, calm_sigma, areas, 1, 3.0).consistent

@@ -4,9 +4,10 @@
 noise covariance of a step, the closed-form stationary covariance and the two roots.
 These tests check each against a different way of computing it:
 
-* the stationary covariance against scipy's Bartels-Stewart Lyapunov solver, to 1e-10
+* the stationary covariance against scipy's Bartels-Stewart Lyapunov solver, to 1e-13
   relative (scipy's Schur solve of the defective companion matrix leaves off-diagonal
-  round-off near 1e-15 of the diagonal; the diagonal agrees to a few ulp);
+  round-off near 1e-16 of the diagonal's geometric mean; the diagonal agrees to a few
+  ulp: 2e-15 relative at worst over 600 random filters);
 * the stationary covariance carried over one exact step, ``Phi P Phi^T + Q_d = P``, to
   1e-12 relative: a wrong noise covariance or transition matrix breaks the identity;
 * the output variance ``c P c^T`` against the specification's ``sigma**2``, to 1e-12;
@@ -46,7 +47,7 @@ def test_stationary_covariance_is_the_lyapunov_solution(make, case):
     p = root @ root.T
     ref = scipy.linalg.solve_continuous_lyapunov(a, -(b @ b.T))
     scale = math.sqrt(ref[0, 0] * ref[-1, -1])
-    np.testing.assert_allclose(p, ref, rtol=1e-10, atol=1e-10 * scale)
+    np.testing.assert_allclose(p, ref, rtol=1e-13, atol=1e-13 * scale)
     assert float(c @ p @ c) == pytest.approx(case[0] ** 2, rel=1e-12)
 
 
@@ -118,3 +119,13 @@ def test_series_is_the_recursion_of_its_draws():
             x = phi @ x + root @ noise[k]
             out.append(c @ x)
         np.testing.assert_allclose(gusts[:, j], out, rtol=0, atol=1e-10 * sigma)
+
+
+def test_cholesky_root_of_a_degenerate_covariance_is_clamped_not_nan():
+    # no noise (sigma 0) gives a zero covariance; round-off can leave the second pivot
+    # a hair below zero: both give a finite root with a zero there
+    np.testing.assert_array_equal(dryden._cholesky_small(np.zeros((2, 2))), np.zeros((2, 2)))
+    c = np.array([[4.0, 2.0], [2.0, 1.0 - 2.0**-52]])  # pivot 1 - 2^-52 - 1 < 0
+    root = dryden._cholesky_small(c)
+    np.testing.assert_array_equal(root, [[2.0, 0.0], [1.0, 0.0]])
+    assert dryden._cholesky_small(np.array([[-1e-300]]))[0, 0] == 0.0

@@ -241,9 +241,9 @@ def _discretize(a, b, dt):
 def _cholesky_small(cov):
     """Lower-triangular ``S`` with ``S S^T = cov`` (1x1 or 2x2, positive semi-definite).
 
-    A closed-form Cholesky root: unique (positive diagonal) and made of IEEE operations
-    only, so the gust series does not depend on the LAPACK build's choice of
-    eigenvector signs.  A pivot below zero from round-off is taken as zero.
+    A closed-form Cholesky root: unique (positive diagonal), so no sign is left to a
+    LAPACK build's eigenvector convention.  A pivot below zero from round-off is taken
+    as zero.
     """
     m = cov.shape[0]
     root = np.zeros((m, m))
@@ -259,20 +259,20 @@ def _cholesky_small(cov):
 def _stationary_root(a, b):
     """Diagonal root of the stationary state covariance of the shaping filter (A, B).
 
-    The covariance ``P`` solves ``A P + P A^T + B B^T = 0``; for the two filters of
-    this module it is diagonal in closed form: ``P = b^2 / (2 / tau) = sigma_u^2`` for
-    the first-order filter, and ``P = diag(1 / (4 r^3), 1 / (4 r))`` (``r = 1 / tau``)
-    for the second-order one in controllable canonical form.  The root is
-    ``diag(sqrt(P))``.
+    The covariance ``P`` solves ``A P + P A^T + B B^T = 0``; for the two forms of this
+    module it is diagonal in closed form: ``P = b^2 / (-2 a)`` (``= sigma_u^2``) for the
+    first-order filter, and for the second-order one in controllable canonical form,
+    ``A = [[0, 1], [-a0, -a1]]``, ``B = [0, beta]^T``,
+    ``P = beta^2 diag(1 / (2 a0 a1), 1 / (2 a1))``.  The root is ``diag(sqrt(P))``.
     """
     m = a.shape[0]
     root = np.zeros((m, m))
     if m == 1:
         root[0, 0] = math.sqrt(b[0, 0] * b[0, 0] / (-2.0 * a[0, 0]))
     else:
-        rate = -0.5 * a[1, 1]
-        root[0, 0] = math.sqrt(1.0 / (4.0 * rate**3))
-        root[1, 1] = math.sqrt(1.0 / (4.0 * rate))
+        a0, a1, beta2 = -a[1, 0], -a[1, 1], b[1, 0] * b[1, 0]
+        root[0, 0] = math.sqrt(beta2 / (2.0 * a0 * a1))
+        root[1, 1] = math.sqrt(beta2 / (2.0 * a1))
     return root
 
 
@@ -319,6 +319,8 @@ def _filter_output(a, b, c, dt, start, noise):
 def _sample_component(rng, n, dt, a, b, c):
     """Stationary sampled output of the filter (A, B, C), n samples at spacing dt."""
     m = a.shape[0]
+    if m == 2 and not (a[0, 0] == 0.0 and a[0, 1] == 1.0 and b[0, 0] == 0.0):
+        raise ValueError("the second-order filter must be in controllable canonical form")
     start = rng.standard_normal(m)
     noise = rng.standard_normal((n - 1, m))
     return _filter_output(a, b, c, float(dt), start, noise)
@@ -367,8 +369,9 @@ def dryden_series(rng, duration, dt, airspeed, params):
     distribution (its covariance in closed form, :func:`_stationary_root`), so every
     sample has exactly the Dryden covariance and the series has no start-up transient.
     The step noise enters through the Cholesky root of its covariance.  Both roots are
-    unique and made of IEEE operations, so a seed gives the same series on any LAPACK
-    build; the whole filter runs compiled.  The one-sided spectra (per Hz) of the samples are the
+    unique, so a seed gives the same series on any LAPACK build, to the round-off of
+    the exponential's matrix products; the whole filter runs compiled.  The one-sided
+    spectra (per Hz) of the samples are the
     aliased versions of ``S_u(f) = 4 sigma_u**2 (L_u/V) / (1 + (2 pi f L_u/V)**2)`` and
     ``S_w(f) = 2 sigma_w**2 (L_w/V) (1 + 3 (2 pi f L_w/V)**2) / (1 + (2 pi f L_w/V)**2)**2``.
 

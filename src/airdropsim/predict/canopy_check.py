@@ -25,8 +25,24 @@ system's mass centre and the drag coefficient's dispersion.  So
 ``sigma^2 = MODEL_SIGMA^2 + (2 sigma_V / V)^2``, with ``sigma_V^2`` the Dryden gust
 variance, the wind estimate's covariance along the airspeed and the fit's noise.
 
+*Each stage judged at the airspeeds it implies.*  The airspeed error ``sigma_V`` is
+in m/s, and a stage implies its own airspeed: at the measured force,
+``V_k = V sqrt(C_D S / (C_D S)_k)``.  Under stage ``k`` the airspeed residual is
+``V - V_k``, of sd ``sigma_V``; in ``ln(C_D S)`` that residual is
+``2 ln(V / V_k)``, so its sd is ``2 sigma_V / L_k`` with ``L_k = (V - V_k) /
+ln(V / V_k)``, the logarithmic mean of the two airspeeds (``V`` when they agree).  So
+``sigma_k = sqrt(MODEL_SIGMA^2 + (2 sigma_V / L_k)^2)``, and without the floor the test
+is exactly ``|V - V_k| <= sigmas sigma_V``, alike for a stage above or below the
+measured drag area.  Judged at the measured airspeed instead, a downdraft (the vertical
+gust is not in the wind estimate) made the system fall faster through the air it was
+measured against and shrank the sigma it was judged with: on 50 truth flights in
+moderate turbulence, 37 updates of 3 nominal flights were found inconsistent that way;
+judged at ``V_k`` alone, an updraft did the same from the other side (14 updates of one
+flight), and a canopy that collapsed (a small force, so a small ``V_k`` and a large
+sigma) could pass (2026-12-18, docs/prediction.md).
+
 The stage flown is *inconsistent* with the stream when its drag area lies more than
-``sigmas`` sigma from the measured one in ``ln(C_D S)``; the reason names the stage
+``sigmas`` of its sigma from the measured one in ``ln(C_D S)``; the reason names the stage
 that lies nearest (a reefing cutter that did not fire: the reefed stage), or none (a
 canopy that collapsed or did not fill).  The check is made only once the whole window
 lies after the stage flown is fully open (its filling, from its trigger; the first
@@ -55,7 +71,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MODEL_SIGMA", "CanopyCheck", "advice", "judge", "measure_drag_area"]
+__all__ = ["MODEL_SIGMA", "CanopyCheck", "advice", "judge", "measure_drag_area", "stage_sigmas"]
 
 #: Floor of the standard deviation of ln(C_D S) measured (module docstring): the
 #: apparent mass, the UAV's swing and the drag coefficient's dispersion (about 5 %,
@@ -72,20 +88,25 @@ class CanopyCheck:
     measured : float
         Drag area of the system measured from the window, m^2 (NaN: not checked).
     sigma : float
-        Its standard deviation in ln(C_D S) (NaN: not checked).
+        Its standard deviation in ln(C_D S) at the measured airspeed (NaN: not
+        checked); :func:`judge` scales it to each stage's airspeed.
+    sigma_flown : float
+        The standard deviation under the stage flown (:func:`stage_sigmas`; NaN: not
+        checked).
     expected : float
         The drag area of the stage flown, m^2.
     flown : int
         The stage the samples fly (0: the single canopy).
     match : int
-        The stage nearest the measured drag area (the one flown unless another is
-        strictly nearer; -1: not checked).
+        The stage nearest the measured drag area in units of each stage's own sigma
+        (the one flown unless another is strictly nearer; -1: not checked).
     consistent : bool
-        False when the stage flown is more than ``sigmas`` sigma off.
+        False when the stage flown is more than ``sigmas`` of ``sigma_flown`` off.
     """
 
     measured: float
     sigma: float
+    sigma_flown: float
     expected: float
     flown: int
     match: int
@@ -93,7 +114,7 @@ class CanopyCheck:
 
     @classmethod
     def unchecked(cls, expected: float, flown: int) -> CanopyCheck:
-        return cls(math.nan, math.nan, float(expected), int(flown), -1, True)
+        return cls(math.nan, math.nan, math.nan, float(expected), int(flown), -1, True)
 
 
 def measure_drag_area(
@@ -157,21 +178,41 @@ def measure_drag_area(
     return area, math.hypot(MODEL_SIGMA, 2.0 * sigma_v / math.sqrt(speed2))
 
 
+def stage_sigmas(measured: float, sigma: float, areas: np.ndarray) -> np.ndarray:
+    """The log sigma of ``measured`` (m^2; ``sigma`` its log sigma at the measured
+    airspeed ``V``) under each stage of drag ``areas`` (m^2), at the logarithmic mean of
+    ``V`` and the stage's airspeed ``V_k`` (module docstring).
+
+    With the airspeed term ``2 sigma_V / V = sqrt(sigma^2 - MODEL_SIGMA^2)`` and
+    ``x = ln(V / V_k) = ln(area / measured) / 2``, the logarithmic mean is
+    ``L_k = V (1 - exp(-x)) / x`` (``V`` at ``x = 0``), and the sigma
+    ``sqrt(MODEL_SIGMA^2 + (2 sigma_V / L_k)^2)``.
+    """
+    airspeed_term = math.sqrt(max(sigma * sigma - MODEL_SIGMA * MODEL_SIGMA, 0.0))
+    x = 0.5 * np.log(np.asarray(areas, dtype=float) / measured)
+    safe = np.where(x == 0.0, 1.0, x)
+    ratio = np.where(x == 0.0, 1.0, -np.expm1(-safe) / safe)  # L_k / V
+    return np.hypot(MODEL_SIGMA, airspeed_term / ratio)
+
+
 def judge(
     measured: float, sigma: float, areas: np.ndarray, flown: int, sigmas: float
 ) -> CanopyCheck:
-    """The :class:`CanopyCheck` of ``measured`` (m^2, log sigma) against the stages'
-    drag ``areas`` (m^2), ``flown`` the stage the samples fly."""
+    """The :class:`CanopyCheck` of ``measured`` (m^2; ``sigma``, its log sigma at the
+    measured airspeed) against the stages' drag ``areas`` (m^2), each with its own
+    sigma (:func:`stage_sigmas`), ``flown`` the stage the samples fly."""
     areas = np.asarray(areas, dtype=float)
     if not (math.isfinite(measured) and measured > 0.0):
         return CanopyCheck.unchecked(areas[flown], flown)
-    off = np.abs(np.log(areas / measured)) / sigma
+    each = stage_sigmas(measured, sigma, areas)
+    off = np.abs(np.log(areas / measured)) / each
     # the stage flown where no other is strictly nearer (ties: the one flown)
     match = flown if off[flown] <= off.min() else int(np.argmin(off))
     consistent = bool(off[flown] <= sigmas)
     return CanopyCheck(
-        float(measured), float(sigma), float(areas[flown]), int(flown), match, bool(consistent)
-    )
+        float(measured), float(sigma), float(each[flown]), float(areas[flown]), int(flown),
+        match, consistent,
+    )  # fmt: skip
 
 
 def advice(check: CanopyCheck, names: list[str], rec: str, why: str) -> tuple[str, str]:
@@ -180,7 +221,7 @@ def advice(check: CanopyCheck, names: list[str], rec: str, why: str) -> tuple[st
     names (one for the single canopy)."""
     if check.consistent or rec == "abort":
         return rec, why
-    seen = f"measured C_D S {check.measured:.3g} m^2 ({check.sigma:.2f} log sd)"
+    seen = f"measured C_D S {check.measured:.3g} m^2 ({check.sigma_flown:.2f} log sd)"
     if check.match != check.flown:
         seen += f" is stage {names[check.match]!r}'s, not {names[check.flown]!r}'s"
     elif len(names) > 1:

@@ -338,7 +338,7 @@ class Predictor:
                 self._followed = (
                     f"canopy: flying stage {self.canopy_names[k]!r}, which the stream "
                     f"measures (C_D S {check.measured:.3g} m^2 at t = "
-                    f"{est.t + st.time_origin:.2f} s, {check.sigma:.2f} log sd), not "
+                    f"{est.t + st.time_origin:.2f} s, {fits.sigma_flown:.2f} log sd), not "
                     f"{before!r} flown before"
                 )
                 check = self.canopy_check(est, wind)

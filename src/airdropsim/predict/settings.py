@@ -105,7 +105,8 @@ class PredictorSettings:
         for the whole window.
     canopy_sigmas : float
         The canopy is inconsistent with the stream beyond this many standard deviations
-        of the measured ln(C_D S) (and another stage nearer); ``inf``: never.
+        of the measured ln(C_D S) under the stage flown
+        (``predict/canopy_check.stage_sigmas``); ``inf``: never.
     follow_canopy : bool
         When the stage of the rules is inconsistent and another stage is consistent
         with the stream (within ``canopy_sigmas``), fly that stage (the default;
