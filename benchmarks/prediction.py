@@ -110,6 +110,7 @@ def main() -> None:
         check = int(np.searchsorted(tel.t, f.release_t - args.lead, side="right")) - 1
         first = int(np.searchsorted(tel.t, f.release_t - args.predict_from, side="left"))
         at = last = held_at = held_last = None
+        flagged_before = len(flagged)
         for i in range(stop):
             if i < min(first, check):
                 t0 = time.perf_counter()
@@ -140,6 +141,7 @@ def main() -> None:
         if at is None:
             skipped += 1
             continue
+        n_flagged = sum(flagged[flagged_before:])
         at_followed = at.stage_source == "stream"
         reefed_at_check.append(at.stage == "reefed" and at_followed)
         if held is not None:
@@ -160,7 +162,8 @@ def main() -> None:
         print(
             f"flight {k:3d}: release {f.release_t:6.2f} s, predicted {at.release_t:7.2f} "
             f"[{at.release_t_lo:.2f}, {at.release_t_hi:.2f}] s with {at.samples} samples; "
-            f"end point at {at.sigma_distance(f.end_x, f.end_z):.2f} sigma",
+            f"end point at {at.sigma_distance(f.end_x, f.end_z):.2f} sigma"
+            + (f"; canopy inconsistent in {n_flagged} updates" if n_flagged else ""),
             flush=True,
         )
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu0

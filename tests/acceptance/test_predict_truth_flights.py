@@ -7,14 +7,16 @@ samples fixed, seed 1, its ensemble filter on: ``predict/assimilate.py``) predic
 from the history.  The full 10 Hz replay of 50 flights is ``benchmarks/prediction.py``;
 its figures are in docs/prediction.md.
 
-Measured (seeds as here, 16 flights scored): the median within 0.3 s of the true
-release in 8 of 16 (3 of 16 before the filter), the interval (the 2nd to the 31st of
-the 32 times, content 88 %) containing the true release in 16 of 16, the true end
-point inside the (predictive) 2-sigma ellipse in 15 of 16.  With a fixed count and
-fixed seeds the figures are deterministic; each bound leaves two flights of margin for
-what can legitimately move a borderline flight, floating point on another platform or a
-change of the integrator's steps (one end point lies at 2.17 sigma, several true
-releases within 0.1 s of an interval's end or of the 0.3 s band, one at 0.30 s).  The
+Measured (seeds as here, 16 flights scored; on the gusts drawn anew on 2026-12-18,
+docs/performance.md): the median within 0.3 s of the true release in 8 of 16 (3 of 16
+before the filter), the interval (the 2nd to the 31st of the 32 times, content 88 %)
+containing the true release in 15 of 16, the true end point inside the (predictive)
+2-sigma ellipse in 15 of 16 (on the earlier draws: 8, 16 and 15 of 16).  With a fixed
+count and fixed seeds the figures are deterministic; each bound leaves two flights of
+margin for what can legitimately move a borderline flight, floating point on another
+platform or a change of the integrator's steps (one end point lies at 2.16 sigma,
+several true releases within 0.05 s of the 0.3 s band: errors of -0.32, -0.27 and
+-0.26 s).  The
 release-time bound, 6 of 16, is under the issue's 90 % (not met: docs/prediction_limit.md
 shows that the gusts to come keep a predictor that knows the flight's state, parameters
 and air of now within 0.3 s in 58 % of 50 flights), but well above what the predictor
@@ -64,7 +66,7 @@ def test_end_point_lies_in_its_two_sigma_ellipse(checks):
 
 def test_release_interval_covers_the_truth_without_being_vague(checks):
     covered = np.mean([c.covered for c in checks])
-    assert covered >= 0.8  # measured 16 / 16; the lower target (module docstring)
+    assert covered >= 0.8  # measured 15 / 16; the lower target (module docstring)
     # the interval of 32 samples is the 2nd to the 31st: it claims 29 / 33 = 88 % (Wilks)
     assert all(c.prediction.release_t_content == pytest.approx(29 / 33) for c in checks)
 

@@ -4,11 +4,11 @@ Truth flights of the reference scenario in moderate Dryden turbulence
 (``predict/calibration.py``): the air at the UAV is the flight's steady wind plus its
 own gust, about 2.4 m/s per axis (sigma at 500 m) and unknown to the predictor, whose
 members start with their own prior air.  After two seconds of 10 Hz telemetry the
-filter's mean air at the UAV agrees with the truth's within 0.5 m/s per axis on the
-flights measured (0.03-0.5 m/s on flights 0-5), its spread is 0.15-0.45 m/s; the
-bounds below are 1.0 m/s: twice the worst measured, and well under the prior's 2.4 m/s
-sigma, so a filter that does not learn the air (or learns it with the wrong sign)
-fails.
+filter's mean air at the UAV agrees with the truth's within 0.55 m/s per axis on the
+flights measured (0.02-0.54 m/s on flights 0-5, on the gusts drawn anew on 2026-12-18;
+0.03-0.5 m/s on the earlier draws), its spread is 0.28-0.40 m/s; the bounds below are
+1.0 m/s: about twice the worst measured, and well under the prior's 2.4 m/s sigma, so
+a filter that does not learn the air (or learns it with the wrong sign) fails.
 """
 
 from __future__ import annotations
@@ -76,9 +76,10 @@ def test_the_other_descent_models_filter_and_predict(model):
 
 def test_an_ensemble_that_cannot_explain_the_stream_restarts_instead_of_diverging():
     """The rigid system does not follow the multibody truth's opening transient: the
-    first innovations are tens of sigmas (measured 37-93), and an update with them threw
-    the members to speeds of 10^4 m/s within a second.  The gate restarts the ensemble
-    from the estimate; the members stay at the speeds of a descent."""
+    first innovations are tens of sigmas (measured 37-93 on the earlier gust draws), and
+    an update with them threw the members to speeds of 10^4 m/s within a second.  The
+    gate restarts the ensemble from the estimate; the members stay at the speeds of a
+    descent."""
     base = reference_scenario(BASE)
     flight = truth_flight(base, 1000, 0)
     pred = Predictor(base, PredictorSettings(model="rigid", seed=2, min_samples=8, max_samples=8))
