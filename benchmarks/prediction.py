@@ -104,7 +104,9 @@ def main() -> None:
             skipped += 1
             continue
         pred = Predictor(base, settings)
+        c0, w0 = time.process_time(), time.perf_counter()
         held = Predictor(base, no_follow) if args.failed_cutter else None
+        baseline_time += [time.perf_counter() - w0, time.process_time() - c0]
         tel = f.telemetry
         stop = int(np.searchsorted(tel.t, f.release_t, side="right"))
         check = int(np.searchsorted(tel.t, f.release_t - args.lead, side="right")) - 1

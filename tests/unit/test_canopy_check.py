@@ -150,19 +150,36 @@ def test_each_stage_is_judged_by_its_airspeed_residual(v0, accel):
     assert stage_sigmas(measured, sigma, np.array([measured]))[0] == pytest.approx(sigma)
 
 
-def test_gusts_of_two_sigma_are_not_taken_for_another_canopy_but_a_collapse_is():
+def test_gusts_of_two_sigma_are_not_taken_for_another_canopy():
     """Moderate turbulence, gust sd 2.4 m/s, the full canopy's 12 m/s: a 5 m/s downdraft
     (17 m/s through the ground, half the drag area) and a 5 m/s updraft (7 m/s, three
-    times it) are 2.1 sigma_V events, consistent at the default 3 sigmas; a canopy that
-    collapsed (the force 5 % of m g at 35 m/s) is 13 sigma_V off.  In calm air the same
-    downdraft reading is a smaller canopy."""
+    times it) are 2.1 sigma_V events, consistent at the default 3 sigmas.  A reading as
+    low as the false alarms' on the truth flights (0.46 of the canopy's drag area: 19.3
+    m/s through the ground, a 7.3 m/s downdraft, 3.0 sigma_V) is consistent at its own
+    airspeeds (2.9 sd) and was flagged at the measured one (3.5 sd).  In calm air the
+    same downdraft reading is a smaller canopy."""
     full = 2 * M * G / (RHO * 12.0**2)
     areas = np.array([0.45 * full, full])
-    for v0 in ([0.0, -17.0, 0.0], [0.0, -7.0, 0.0]):
+    for v0 in ([0.0, -17.0, 0.0], [0.0, -7.0, 0.0], [0.0, -19.3, 0.0]):
         measured, sigma, _, _ = _airspeeds(v0, [0.0, 0.0, 0.0], 2.4)
         assert judge(measured, sigma, areas, 1, 3.0).consistent
-    measured, sigma, _, _ = _airspeeds([0.0, -35.0, 0.0], [0.0, -0.95 * G, 0.0], 2.4)
-    collapsed = judge(measured, sigma, areas, 1, 3.0)
-    assert not collapsed.consistent and collapsed.match == 0
+    at_measured = abs(math.log(full / measured)) / sigma  # the 19.3 m/s reading
+    assert at_measured > 3.0
     calm, calm_sigma, _, _ = _airspeeds([0.0, -17.0, 0.0], [0.0, 0.0, 0.0], 0.0)
     assert not judge(calm, calm_sigma, areas, 1, 3.0).consistent
+
+
+def test_a_collapse_is_flagged_once_its_airspeed_is_three_gust_sd_off():
+    """A canopy that collapsed: the force 5 % of m g, the system accelerating at 0.95 g.
+    Every stage's airspeed at that force is small (2.7 m/s for the full canopy), so the
+    check flags it once the measured airspeed is 3 sigma_V above: at the full canopy's
+    12 m/s in moderate turbulence (sigma_V 2.4 m/s), but in severe turbulence (4.2 m/s)
+    only after the system has sped up (the documented limit, module docstring)."""
+    full = 2 * M * G / (RHO * 12.0**2)
+    areas = np.array([0.45 * full, full])
+    falling = [0.0, -0.95 * G, 0.0]
+    for speed, gust, flagged in ((12.0, 2.4, True), (12.0, 4.2, False), (20.0, 4.2, True)):
+        measured, sigma, _, force = _airspeeds([0.0, -speed, 0.0], falling, gust)
+        v_full = math.sqrt(2 * force / (RHO * full))
+        assert (abs(speed - v_full) > 3 * gust) is flagged  # the rule, in airspeed
+        assert judge(measured, sigma, areas, 1, 3.0).consistent is not flagged

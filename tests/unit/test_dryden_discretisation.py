@@ -129,3 +129,17 @@ def test_cholesky_root_of_a_degenerate_covariance_is_clamped_not_nan():
     root = dryden._cholesky_small(c)
     np.testing.assert_array_equal(root, [[2.0, 0.0], [1.0, 0.0]])
     assert dryden._cholesky_small(np.array([[-1e-300]]))[0, 0] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("a", "b"),
+    [
+        (np.array([[0.0, 1.0], [-0.01, -0.2]]), np.array([[1.0], [0.0]])),  # B not canonical
+        (np.array([[0.0, 1.0], [0.01, -0.2]]), np.array([[0.0], [1.0]])),  # unstable
+        (np.array([[0.1]]), np.array([[1.0]])),  # unstable first order
+        (-np.eye(3), np.ones((3, 1))),  # three states
+    ],
+)
+def test_a_filter_outside_the_closed_forms_is_refused(a, b):
+    with pytest.raises(ValueError, match="shaping filter"):
+        dryden._sample_component(np.random.default_rng(0), 10, DT, a, b, np.ones(a.shape[0]))

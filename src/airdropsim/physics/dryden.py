@@ -319,8 +319,12 @@ def _filter_output(a, b, c, dt, start, noise):
 def _sample_component(rng, n, dt, a, b, c):
     """Stationary sampled output of the filter (A, B, C), n samples at spacing dt."""
     m = a.shape[0]
-    if m == 2 and not (a[0, 0] == 0.0 and a[0, 1] == 1.0 and b[0, 0] == 0.0):
-        raise ValueError("the second-order filter must be in controllable canonical form")
+    if m not in (1, 2) or a.shape != (m, m) or b.shape != (m, 1):
+        raise ValueError(f"a shaping filter has 1 or 2 states and one input, got A {a.shape}")
+    canonical = m == 1 or (a[0, 0] == 0.0 and a[0, 1] == 1.0 and b[0, 0] == 0.0)
+    stable = a[0, 0] < 0.0 if m == 1 else (a[1, 0] < 0.0 and a[1, 1] < 0.0)
+    if not (canonical and stable):
+        raise ValueError("the shaping filter must be stable and in controllable canonical form")
     start = rng.standard_normal(m)
     noise = rng.standard_normal((n - 1, m))
     return _filter_output(a, b, c, float(dt), start, noise)

@@ -36,10 +36,18 @@ is exactly ``|V - V_k| <= sigmas sigma_V``, alike for a stage above or below the
 measured drag area.  Judged at the measured airspeed instead, a downdraft (the vertical
 gust is not in the wind estimate) made the system fall faster through the air it was
 measured against and shrank the sigma it was judged with: on 50 truth flights in
-moderate turbulence, 37 updates of 3 nominal flights were found inconsistent that way;
+moderate turbulence, 38 updates of 3 nominal flights were found inconsistent that way;
 judged at ``V_k`` alone, an updraft did the same from the other side (14 updates of one
 flight), and a canopy that collapsed (a small force, so a small ``V_k`` and a large
 sigma) could pass (2026-12-18, docs/prediction.md).
+
+*The limit for a collapse.*  A canopy that collapsed leaves a small force, so every
+stage's ``V_k`` is small, and the distance of a stage tends to ``V / sigma_V`` as the
+measured drag area goes to zero: a collapse is flagged once the system's airspeed is
+``sigmas sigma_V`` above the stages' (at the full canopy's 12 m/s, within moderate
+turbulence's 2.4 m/s sd, but not within severe turbulence's 4.2 m/s until the falling
+system has sped up to about 16 m/s).  That is the Gaussian airspeed error taken at its
+word; the acceleration itself, which a collapse makes large, is not tested.
 
 The stage flown is *inconsistent* with the stream when its drag area lies more than
 ``sigmas`` of its sigma from the measured one in ``ln(C_D S)``; the reason names the stage
@@ -180,8 +188,9 @@ def measure_drag_area(
 
 def stage_sigmas(measured: float, sigma: float, areas: np.ndarray) -> np.ndarray:
     """The log sigma of ``measured`` (m^2; ``sigma`` its log sigma at the measured
-    airspeed ``V``) under each stage of drag ``areas`` (m^2), at the logarithmic mean of
-    ``V`` and the stage's airspeed ``V_k`` (module docstring).
+    airspeed ``V``, at least :data:`MODEL_SIGMA` as :func:`measure_drag_area` gives it)
+    under each stage of drag ``areas`` (m^2), at the logarithmic mean of ``V`` and the
+    stage's airspeed ``V_k`` (module docstring).
 
     With the airspeed term ``2 sigma_V / V = sqrt(sigma^2 - MODEL_SIGMA^2)`` and
     ``x = ln(V / V_k) = ln(area / measured) / 2``, the logarithmic mean is
@@ -189,7 +198,7 @@ def stage_sigmas(measured: float, sigma: float, areas: np.ndarray) -> np.ndarray
     ``sqrt(MODEL_SIGMA^2 + (2 sigma_V / L_k)^2)``.
     """
     airspeed_term = math.sqrt(max(sigma * sigma - MODEL_SIGMA * MODEL_SIGMA, 0.0))
-    x = 0.5 * np.log(np.asarray(areas, dtype=float) / measured)
+    x = 0.5 * (np.log(np.asarray(areas, dtype=float)) - math.log(measured))
     safe = np.where(x == 0.0, 1.0, x)
     ratio = np.where(x == 0.0, 1.0, -np.expm1(-safe) / safe)  # L_k / V
     return np.hypot(MODEL_SIGMA, airspeed_term / ratio)
@@ -202,10 +211,10 @@ def judge(
     measured airspeed) against the stages' drag ``areas`` (m^2), each with its own
     sigma (:func:`stage_sigmas`), ``flown`` the stage the samples fly."""
     areas = np.asarray(areas, dtype=float)
-    if not (math.isfinite(measured) and measured > 0.0):
+    if not (math.isfinite(measured) and measured > 0.0 and math.isfinite(sigma)):
         return CanopyCheck.unchecked(areas[flown], flown)
     each = stage_sigmas(measured, sigma, areas)
-    off = np.abs(np.log(areas / measured)) / each
+    off = np.abs(np.log(areas) - math.log(measured)) / each
     # the stage flown where no other is strictly nearer (ties: the one flown)
     match = flown if off[flown] <= off.min() else int(np.argmin(off))
     consistent = bool(off[flown] <= sigmas)
