@@ -68,6 +68,28 @@ def staged_scenario(base, disreef: bool = True):
     return validate(d)
 
 
+def off_the_clock(spent, fn, *args):
+    """``fn(*args)``, its wall and CPU time added to ``spent`` ([wall, CPU], s): the
+    not-following predictor's work, kept out of the benchmark's totals."""
+    c0, w0 = time.process_time(), time.perf_counter()
+    try:
+        return fn(*args)
+    finally:
+        spent[0] += time.perf_counter() - w0
+        spent[1] += time.process_time() - c0
+
+
+def scores(p, f, band=0.3):
+    """``(within, covered, inside)`` of prediction ``p`` against truth flight ``f``: the
+    median within ``band`` s of the true release, the interval holding it, the true end
+    point inside the 2-sigma ellipse."""
+    return (
+        abs(p.release_t - f.release_t) <= band,
+        p.release_t_lo <= f.release_t <= p.release_t_hi,
+        p.sigma_distance(f.end_x, f.end_z) <= 2.0,
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--flights", type=int, default=50)
@@ -87,7 +109,7 @@ def main() -> None:
         base = staged_scenario(base)
     reefed_at_check = []
     baseline = {k: [] for k in ("within", "covered", "inside", "advice", "same", "unfollowed")}
-    baseline_time = []  # wall, CPU of the not-following predictor (taken off the totals)
+    baseline_time = [0.0, 0.0]  # wall, CPU of the not-following predictor (off the totals)
     advice_at_release = []
     no_follow = PredictorSettings(
         seed=1, model=args.model, deadline=args.deadline_ms / 1000, follow_canopy=False
@@ -104,9 +126,9 @@ def main() -> None:
             skipped += 1
             continue
         pred = Predictor(base, settings)
-        c0, w0 = time.process_time(), time.perf_counter()
-        held = Predictor(base, no_follow) if args.failed_cutter else None
-        baseline_time += [time.perf_counter() - w0, time.process_time() - c0]
+        held = (
+            off_the_clock(baseline_time, Predictor, base, no_follow) if args.failed_cutter else None
+        )
         tel = f.telemetry
         stop = int(np.searchsorted(tel.t, f.release_t, side="right"))
         check = int(np.searchsorted(tel.t, f.release_t - args.lead, side="right")) - 1
@@ -119,15 +141,11 @@ def main() -> None:
                 pred.observe(tel[i])
                 observe.append(time.perf_counter() - t0)
                 if held is not None:
-                    c0, w0 = time.process_time(), time.perf_counter()
-                    held.observe(tel[i])
-                    baseline_time += [time.perf_counter() - w0, time.process_time() - c0]
+                    off_the_clock(baseline_time, held.observe, tel[i])
                 continue
             if held is not None:  # the same updates, so the same seeds (predictor.py)
-                c0, w0 = time.process_time(), time.perf_counter()
-                held_last = held.update(tel[i])
+                held_last = off_the_clock(baseline_time, held.update, tel[i])
                 held_at = held_last if i == check else held_at
-                baseline_time += [time.perf_counter() - w0, time.process_time() - c0]
             p = pred.update(tel[i])
             latency.append(p.latency)
             samples.append(p.samples)
@@ -149,18 +167,16 @@ def main() -> None:
         if held is not None:
             b = held_at
             advice_at_release.append(last.recommendation)
-            baseline["within"].append(abs(b.release_t - f.release_t) <= 0.3)
-            baseline["covered"].append(b.release_t_lo <= f.release_t <= b.release_t_hi)
-            baseline["inside"].append(b.sigma_distance(f.end_x, f.end_z) <= 2.0)
+            for key, value in zip(("within", "covered", "inside"), scores(b, f), strict=True):
+                baseline[key].append(value)
             baseline["advice"].append(held_last.recommendation)
             baseline["same"].append(
                 (b.release_t, b.samples) == (at.release_t, at.samples) and not at_followed
             )
             baseline["unfollowed"].append(not at_followed)
-        within.append(abs(at.release_t - f.release_t) <= 0.3)
-        covered.append(at.release_t_lo <= f.release_t <= at.release_t_hi)
+        for scored, value in zip((within, covered, inside), scores(at, f), strict=True):
+            scored.append(value)
         content.append(at.release_t_content)
-        inside.append(at.sigma_distance(f.end_x, f.end_z) <= 2.0)
         print(
             f"flight {k:3d}: release {f.release_t:6.2f} s, predicted {at.release_t:7.2f} "
             f"[{at.release_t_lo:.2f}, {at.release_t_hi:.2f}] s with {at.samples} samples; "
@@ -169,8 +185,8 @@ def main() -> None:
             flush=True,
         )
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu0
-    wall -= sum(baseline_time[0::2])
-    cpu -= sum(baseline_time[1::2])
+    wall -= baseline_time[0]
+    cpu -= baseline_time[1]
     lat = np.array(latency) * 1000
     n = len(within)
     print(f"\n{n} flights scored, {skipped} skipped; {len(lat)} updates in {wall:.0f} s "

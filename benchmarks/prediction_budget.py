@@ -67,6 +67,7 @@ from airdropsim.physics.dryden import (
     _discretize,
     _filter_first_order,
     _filter_second_order,
+    _stationary_root,
     dryden_series,
 )
 from airdropsim.physics.environment import sample_environment, wind_velocity
@@ -223,15 +224,11 @@ def _shaping_filter(d, axis, dt):
     state's stationary covariance ``p0`` (closed form of the Lyapunov equation)."""
     sigma, length = float(d["sigma_" + "uvw"[axis]]), float(d["length_" + "uvw"[axis]])
     v = float(d["airspeed"])
-    tau = length / v
-    if axis == 0:
-        a, b, c = _filter_first_order(sigma, length, v)
-        p0 = np.array([[sigma**2]])
-    else:
-        a, b, c = _filter_second_order(sigma, length, v)
-        p0 = np.diag([tau**3 / 4.0, tau / 4.0])
+    make = _filter_first_order if axis == 0 else _filter_second_order
+    a, b, c = make(sigma, length, v)
+    root = _stationary_root(a, b)
     phi, q = _discretize(a, b, dt)
-    return phi, q, c, p0
+    return phi, q, c, root @ root.T
 
 
 def _given_rows(rows, phi, q, c, p0):
