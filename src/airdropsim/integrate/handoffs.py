@@ -41,7 +41,7 @@ from airdropsim.models.registry import MODELS
 from airdropsim.models.stages import stage_inflation
 from airdropsim.models.uav_state import UavState
 from airdropsim.physics.environment import Environment, air_density, wind_velocity
-from airdropsim.physics.rotation import quat_from_pitch_yaw_roll
+from airdropsim.physics.rotation import cross3, quat_from_pitch_yaw_roll
 from airdropsim.scenario.inflated_state import InflatedState
 from airdropsim.scenario.schema import Scenario
 
@@ -156,7 +156,7 @@ def line_stretch_state(
     l_joint = p_free[L.P_L_JOINT]
     c = u.dcm
     r_j = u.r - l_joint * c[:, 0]
-    v_j = u.v + np.cross(c @ u.w, -l_joint * c[:, 0])
+    v_j = u.v + cross3(c @ u.w, -l_joint * c[:, 0])
     pk = np.concatenate([r_j, v_j - scenario.inflation.pack_ejection_speed * c[:, 0]])
     return np.concatenate([_RIGID.from_uav(u, None, None, p_free), pk])
 
@@ -239,7 +239,7 @@ def _snatch(u: UavState, r_pack, v_pack, p):
     b_x = c[:, 0]
     l_joint = p[L.P_L_JOINT]
     r_j = u.r - l_joint * b_x
-    v_j = u.v + np.cross(w_g, -l_joint * b_x)
+    v_j = u.v + cross3(w_g, -l_joint * b_x)
     d = r_j - r_pack
     length = float(np.linalg.norm(d))
     e = d / length  # chute axis: from the canopy toward the payload
@@ -249,7 +249,7 @@ def _snatch(u: UavState, r_pack, v_pack, p):
     small = p[L.P_M_CHUTE]
     u_new = UavState(u.r.copy(), u.e.copy(), u.v + (small / (small + big)) * vr * e, u.w.copy())
     v_t = v_rel - vr * e
-    omega = np.cross(v_t, e) / length + (w_g @ e) * e
+    omega = cross3(v_t, e) / length + (w_g @ e) * e
     info = {
         "relative_speed": abs(vr),
         "snatch_impulse": small * big / (small + big) * abs(vr),

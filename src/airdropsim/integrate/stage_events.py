@@ -43,6 +43,7 @@ from airdropsim.models.stages import (
 )
 from airdropsim.models.work import new_work
 from airdropsim.physics.environment import air_density, sample_environment, wind_velocity
+from airdropsim.physics.rotation import cross3
 from airdropsim.scenario.stages import MAX_STAGES, TRIGGER_UNITS
 
 __all__ = [
@@ -87,7 +88,7 @@ def state_under_stage(spec, y_old: np.ndarray, p_old: np.ndarray, p_new: np.ndar
     dist = float(np.linalg.norm(d))
     if dist > 1e-9:
         axis = -d / dist
-        omega = np.cross(d, v_can - u.v) / dist**2
+        omega = cross3(d, v_can - u.v) / dist**2
     else:  # a model whose canopy is the point itself
         axis, omega = np.array([0.0, -1.0, 0.0]), np.zeros(3)
     return spec.from_uav(u, axis, omega, p_new)

@@ -34,6 +34,7 @@ from airdropsim.physics.environment import (
 )
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.physics.rotation import (
+    cross3,
     quat_from_pitch_yaw_roll,
     quat_multiply,
     quat_rate,
@@ -451,7 +452,7 @@ def state_from_uav(
     if np.linalg.norm(ref) < 1e-6:
         ref = c_nr[:, 2] - (c_nr[:, 2] @ c_x) * c_x
     c_y = ref / np.linalg.norm(ref)
-    c_nc = np.column_stack([c_x, c_y, np.cross(c_x, c_y)])
+    c_nc = np.column_stack([c_x, c_y, cross3(c_x, c_y)])
     y = np.zeros(L.MULTIBODY_STATE_SIZE)
     y[L.S_R_UAV : L.S_R_UAV + 3] = u.r
     y[L.S_Q_UAV : L.S_Q_UAV + 4] = u.e

@@ -32,7 +32,7 @@ from airdropsim.physics.environment import (
     wind_velocity_into,
 )
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
-from airdropsim.physics.rotation import quat_rate, quat_to_dcm
+from airdropsim.physics.rotation import cross3, quat_rate, quat_to_dcm
 from airdropsim.scenario.schema import Scenario
 
 
@@ -269,7 +269,7 @@ def state_from_uav(
     x_u = p[L.P_RB_X_UAV]
     y[L.R_R_CM : L.R_R_CM + 3] = u.r - x_u * c[:, 0]
     y[L.R_Q : L.R_Q + 4] = u.e
-    y[L.R_V : L.R_V + 3] = u.body_velocity - np.cross(u.w, [x_u, 0.0, 0.0])
+    y[L.R_V : L.R_V + 3] = u.body_velocity - cross3(u.w, (x_u, 0.0, 0.0))
     y[L.R_W : L.R_W + 3] = u.w
     return y
 
