@@ -18,6 +18,7 @@ import pytest
 
 from airdropsim.integrate.simulate import simulate
 from airdropsim.predict import Predictor, PredictorSettings
+from airdropsim.predict.canopy_check import CALM_AIR_CAVEAT
 from airdropsim.scenario.load import reference_scenario, validate
 from airdropsim.scenario.schema import Scenario
 from airdropsim.telemetry.flight_log import simulated_telemetry
@@ -153,6 +154,12 @@ def test_a_single_canopy_with_half_its_drag_is_not_the_canopys():
     # one canopy: no other stage to follow
     assert not out.canopy_consistent and out.stage == "stage 0" and out.stage_source == "rules"
     assert "is not the canopy's" in out.reason
+    assert CALM_AIR_CAVEAT in out.reason  # the scenario has no turbulence
+    # judged with moderate turbulence's gusts (and at 1 sd, so that it still flags), the
+    # reason does not speak of calm air
+    gusty = reference_scenario(['wind.turbulence="moderate"'])
+    rough = predictions(weak, gusty, (2.5,), assimilate=False, canopy_sigmas=1.0)[2.5]
+    assert not rough.canopy_consistent and CALM_AIR_CAVEAT not in rough.reason
     calm = predictions(nominal, nominal, (2.5,), assimilate=False)[2.5]
     assert calm.canopy_consistent
     assert calm.drag_area_measured == pytest.approx(calm.drag_area_expected, rel=0.05)
@@ -190,6 +197,10 @@ def test_the_command_follows_the_stream_unless_told_not_to(tmp_path):
         with open(out / "predictions.csv", newline="") as fh:
             rows = [r for r in csv.DictReader(ln for ln in fh if not ln.startswith("#"))]
         last[flag] = rows[-1]
+        # the scenario has no turbulence: the command says what that means for the check
+        assert "note: in calm air the canopy check" in proc.stderr
+        what = "flew a stage the stream measured" if flag == "--follow-canopy" else "inconsistent"
+        assert what in proc.stderr
     assert last["--follow-canopy"]["stage"] == "reefed"
     assert last["--follow-canopy"]["stage_source"] == "stream"
     assert last["--no-follow-canopy"]["stage"] == "full"

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from airdropsim.predict.canopy_check import (
+    CALM_AIR_CAVEAT,
     MODEL_SIGMA,
     advice,
     judge,
@@ -116,6 +117,19 @@ def test_an_inconsistent_canopy_makes_the_advice_wait_and_says_why():
     assert "is no stage's: not 'reefed''s 0.3 m^2" in advice(collapsed, names, "cut", "x")[1]
     single = judge(0.40, 0.1, np.array([0.67]), 0, 3.0)
     assert "is not the canopy's 0.67 m^2" in advice(single, ["stage 0"], "cut", "x")[1]
+
+
+def test_a_check_made_in_calm_air_says_so_when_it_flags():
+    """With no gust allowed (a scenario without turbulence) an inconsistent canopy's
+    reason says the check was made in calm air; a consistent one, or one judged with
+    gusts, says nothing of it."""
+    bad = judge(0.40, 0.1, np.array([0.67]), 0, 3.0)
+    rec, why = advice(bad, ["stage 0"], "cut", "criteria hold", calm=True)
+    assert rec == "wait" and CALM_AIR_CAVEAT in why and "\n" not in why
+    assert why.endswith("; criteria hold")
+    assert CALM_AIR_CAVEAT not in advice(bad, ["stage 0"], "cut", "criteria hold")[1]
+    good = judge(0.66, 0.1, np.array([0.67]), 0, 3.0)
+    assert advice(good, ["stage 0"], "cut", "x", calm=True) == ("cut", "x")
 
 
 def _airspeeds(v0, accel, gust):

@@ -211,6 +211,21 @@ def predict(
         f"end point ({last.end_x:.1f}, {last.end_z:.1f}) m",
         markup=False,
     )
+    inconsistent = sum(not p.canopy_consistent for p in preds)
+    followed = sum(p.stage_source == "stream" for p in preds)
+    if (inconsistent or followed) and s.wind.turbulence == "none":
+        what = [f"found the canopy inconsistent at {inconsistent}"] if inconsistent else []
+        if followed:
+            what.append(f"flew a stage the stream measured at {followed}")
+        err_console.print(
+            f"note: in calm air the canopy check {' and '.join(what)} of {len(preds)} "
+            "updates: the scenario has no turbulence, so a vertical gust reads as another "
+            "canopy; if the flight was in turbulence, replay it with "
+            "--set wind.turbulence=light|moderate|severe (docs/prediction.md)",
+            markup=False,
+            highlight=False,
+            soft_wrap=True,
+        )
     from airdropsim.report.html import write_prediction_report
 
     page = write_prediction_report(csv_path, out, s)

@@ -79,7 +79,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MODEL_SIGMA", "CanopyCheck", "advice", "judge", "measure_drag_area", "stage_sigmas"]
+__all__ = [
+    "CALM_AIR_CAVEAT",
+    "MODEL_SIGMA",
+    "CanopyCheck",
+    "advice",
+    "judge",
+    "measure_drag_area",
+    "stage_sigmas",
+]
 
 #: Floor of the standard deviation of ln(C_D S) measured (module docstring): the
 #: apparent mass, the UAV's swing and the drag coefficient's dispersion (about 5 %,
@@ -224,10 +232,25 @@ def judge(
     )  # fmt: skip
 
 
-def advice(check: CanopyCheck, names: list[str], rec: str, why: str) -> tuple[str, str]:
+#: What an inconsistent canopy's reason adds when the scenario has no turbulence: the
+#: check then allows no vertical gust, and over a one-second window a vertical gust and
+#: another canopy look alike (module docstring).  Replayed with the calm reference
+#: scenario, 12 truth flights in moderate turbulence had 107 of 334 checked estimates
+#: inconsistent, against 6 with the flights' own turbulence (2026-12-18,
+#: docs/prediction.md).
+CALM_AIR_CAVEAT = (
+    "judged in calm air (the scenario has no turbulence, and a vertical gust reads as "
+    "another canopy: set wind.turbulence if the flight is in turbulence)"
+)
+
+
+def advice(
+    check: CanopyCheck, names: list[str], rec: str, why: str, calm: bool = False
+) -> tuple[str, str]:
     """The samples' recommendation ``(rec, why)``, made ``wait`` with the check as its
     reason when the canopy is inconsistent (an ``abort`` stays); ``names``: the stages'
-    names (one for the single canopy)."""
+    names (one for the single canopy); ``calm``: the check allowed no gust (the reason
+    then says so, :data:`CALM_AIR_CAVEAT`)."""
     if check.consistent or rec == "abort":
         return rec, why
     seen = f"measured C_D S {check.measured:.3g} m^2 ({check.sigma_flown:.2f} log sd)"
@@ -237,4 +260,7 @@ def advice(check: CanopyCheck, names: list[str], rec: str, why: str) -> tuple[st
         seen += f" is no stage's: not {names[check.flown]!r}'s"
     else:
         seen += " is not the canopy's"
-    return "wait", f"canopy: {seen} {check.expected:.3g} m^2 that the samples fly; {why}"
+    seen += f" {check.expected:.3g} m^2 that the samples fly"
+    if calm:
+        seen += f", {CALM_AIR_CAVEAT}"
+    return "wait", f"canopy: {seen}; {why}"

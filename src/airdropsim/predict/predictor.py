@@ -71,7 +71,13 @@ from airdropsim.models.stages import stage_count, stage_inflation, stage_name, s
 from airdropsim.physics.environment import air_density, sample_environment, wind_velocity
 from airdropsim.physics.wind import W_FROM_HEADING, W_SPEED
 from airdropsim.predict.assimilate import EnsembleFilter
-from airdropsim.predict.canopy_check import CanopyCheck, advice, judge, measure_drag_area
+from airdropsim.predict.canopy_check import (
+    CALM_AIR_CAVEAT,
+    CanopyCheck,
+    advice,
+    judge,
+    measure_drag_area,
+)
 from airdropsim.predict.gust import gust_model
 from airdropsim.predict.pool import draw_pool
 from airdropsim.predict.prediction import Prediction, summarise
@@ -289,8 +295,9 @@ class Predictor:
         censored = np.concatenate([f.censored for f in flown])
         stats = summarise(rows, censored, est.t, float(est.position[1]), self.floor, st)
         stats["recommendation"], stats["reason"] = advice(
-            check, self.canopy_names, stats["recommendation"], stats["reason"]
-        )
+            check, self.canopy_names, stats["recommendation"], stats["reason"],
+            calm=self._check_gust == 0.0,
+        )  # fmt: skip
         if followed:
             stats["reason"] = f"{followed}; {stats['reason']}"
         mean_wind = np.concatenate([f.wind for f in flown]).mean(axis=0)
@@ -340,6 +347,7 @@ class Predictor:
                     f"measures (C_D S {check.measured:.3g} m^2 at t = "
                     f"{est.t + st.time_origin:.2f} s, {fits.sigma_flown:.2f} log sd), not "
                     f"{before!r} flown before"
+                    + (f", {CALM_AIR_CAVEAT}" if self._check_gust == 0.0 else "")
                 )
                 check = self.canopy_check(est, wind)
         self._checked = (est.t, wind, check)
