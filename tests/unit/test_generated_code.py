@@ -226,3 +226,31 @@ def test_model_dispatch_matches_the_registry():
         'python -c "from airdropsim.models import codegen; '
         'codegen.DISPATCH_PATH.write_text(codegen.render_dispatch())"'
     )
+
+
+@pytest.mark.parametrize(("module", "n"), [(multibody_eom, 10), (rigid_eom, 6)])
+def test_the_generated_solver_is_the_generic_cholesky_to_the_bit(module, n):
+    """``solve_mass`` (``codegen._cholesky_source``: the Cholesky solve unrolled at the
+    model's size) gives exactly the numbers of the generic loops of
+    ``linalg.solve_spd_into`` on 500 random symmetric positive-definite matrices of
+    condition numbers up to about 1e6, agrees with LAPACK's solve (1e-8 relative: the
+    condition number times round-off), leaves the matrix as it was, and gives NaN for a
+    matrix that is not positive definite."""
+    from airdropsim.models.linalg import solve_spd_into
+
+    rng = np.random.default_rng(17)
+    for _ in range(500):
+        a = rng.normal(size=(n, n))
+        m = a @ a.T + 10.0 ** rng.uniform(-4, 1) * np.eye(n)
+        f = rng.normal(size=n)
+        ours, ref = np.empty(n), np.empty(n)
+        kept = m.copy()
+        module.solve_mass(m, f, ours)
+        solve_spd_into(m.copy(), f, ref)
+        assert np.array_equal(ours, ref)
+        assert np.array_equal(m, kept)
+        np.testing.assert_allclose(ours, np.linalg.solve(kept, f), rtol=1e-8, atol=0)
+    m[n - 1, n - 1] = -1.0
+    ours = np.zeros(n)
+    module.solve_mass(m, f, ours)
+    assert np.isnan(ours).all()

@@ -78,6 +78,45 @@ def _kernel_source(name: str, deriv: derive.Derivation, doc: str) -> str:
     return "\n".join(lines)
 
 
+def _cholesky_source(n: int) -> str:
+    """``solve_mass(mass, forcing, x)``: the Cholesky solve of ``M x = f`` for this
+    ``n``, in straight-line code.
+
+    The operations of ``models.linalg.solve_spd_into`` in its order (so the same numbers
+    to the bit: each sum is written left to right, as the loop accumulates it), with the
+    loops unrolled at the model's size: the factor's entries and the substitutions'
+    unknowns live in locals, and no loop of a varying length remains (the generic loops
+    cost about a quarter more at n = 10).  It reads the lower triangle of ``mass`` and
+    leaves ``mass`` as it is; a matrix that is not positive definite gives NaN in ``x``.
+    """
+
+    def chain(first: str, terms: list[str]) -> str:
+        return " - ".join([first, *terms])
+
+    lines = [
+        "@numba.njit(cache=True, nogil=True)",
+        "def solve_mass(mass, forcing, x):",
+        f'    """Solve mass x = forcing ({n}x{n} symmetric positive definite) by Cholesky,',
+        '    the operations of ``models.linalg.solve_spd_into`` unrolled (codegen)."""',
+    ]
+    for j in range(n):
+        pivot = chain(f"mass[{j}, {j}]", [f"l{j}_{k} * l{j}_{k}" for k in range(j)])
+        lines += [f"    s = {pivot}", "    if not s > 0.0:", "        x[:] = math.nan"]
+        lines += ["        return", f"    d{j} = math.sqrt(s)"]
+        for i in range(j + 1, n):
+            entry = chain(f"mass[{i}, {j}]", [f"l{i}_{k} * l{j}_{k}" for k in range(j)])
+            lines.append(f"    l{i}_{j} = ({entry}) / d{j}")
+    for i in range(n):
+        row = chain(f"forcing[{i}]", [f"l{i}_{k} * y{k}" for k in range(i)])
+        lines.append(f"    y{i} = ({row}) / d{i}")
+    for i in range(n - 1, -1, -1):
+        row = chain(f"y{i}", [f"l{k}_{i} * u{k}" for k in range(i + 1, n)])
+        lines.append(f"    u{i} = ({row}) / d{i}")
+    lines += [f"    x[{i}] = u{i}" for i in range(n)]
+    lines.append("")
+    return "\n".join(lines)
+
+
 def _matrix_function(name: str, matrix: sm.Matrix, args: tuple, doc: str) -> str:
     printer = _Printer()
     rows, cols = matrix.shape
@@ -192,6 +231,8 @@ def render() -> dict[str, str]:
             mb.coordinates,
             "Direction cosines: columns are the chute axes in UAV axes.",
         )
+        + "\n\n"
+        + _cholesky_source(mb.mass_matrix.shape[0])
     )
     files["rigid_eom.py"] = (
         _header("Kane equations of the one-body (RBD) model, M u' = f.")
@@ -201,6 +242,8 @@ def render() -> dict[str, str]:
         + _kernel_source(
             "mass_forcing", rb, "Fill mass (6x6) and forcing (6) from speeds, params, loads."
         )
+        + "\n\n"
+        + _cholesky_source(rb.mass_matrix.shape[0])
     )
     return files
 

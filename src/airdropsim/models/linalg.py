@@ -21,7 +21,6 @@ __all__ = [
     "mv_into",
     "mv_tuple",
     "solve_lu_into",
-    "solve_spd",
     "solve_spd_into",
 ]
 
@@ -64,16 +63,12 @@ def mtv_into(a, x, out):
 
 
 @numba.njit(cache=True, nogil=True)
-def solve_spd(a, b):
-    """Solve ``a x = b`` for a symmetric positive-definite ``a`` (a new ``x``)."""
-    x = np.empty(b.shape[0])
-    solve_spd_into(a, b, x)
-    return x
-
-
-@numba.njit(cache=True, nogil=True)
 def solve_spd_into(a, b, x):
     """Solve ``a x = b`` for a symmetric positive-definite ``a`` (Cholesky, in place).
+
+    The reference of the generated solvers (``models.codegen._cholesky_source``: these
+    operations unrolled at a model's size, ``solve_mass`` of ``models/_generated``),
+    which the right-hand sides call; a unit test holds them equal to the bit.
 
     The mass matrix of the Kane equations is symmetric positive definite (a kinetic
     energy metric), so a Cholesky factorisation replaces LAPACK's pivoted LU: it reads

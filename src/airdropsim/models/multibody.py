@@ -14,9 +14,9 @@ import numpy as np
 
 from airdropsim.models import layout as L
 from airdropsim.models import work as W
-from airdropsim.models._generated.multibody_eom import dcm_uav_chute, mass_forcing
+from airdropsim.models._generated.multibody_eom import dcm_uav_chute, mass_forcing, solve_mass
 from airdropsim.models.deployment import deployment_attitude, deployment_velocity
-from airdropsim.models.linalg import cross_into, mv_tuple, solve_spd_into
+from airdropsim.models.linalg import cross_into, mv_tuple
 from airdropsim.models.loads import (
     chute_apparent_inertia,
     chute_apparent_mass,
@@ -185,7 +185,7 @@ def rhs(t, y, p, env, dydt, work):
     mass = mf[:10]
     forcing = mf[10]
     mass_forcing(coords, y[L.S_SPEEDS : L.S_SPEEDS + 10], kp, loads, mass, forcing)
-    solve_spd_into(mass, forcing, dydt[L.S_SPEEDS : L.S_SPEEDS + 10])
+    solve_mass(mass, forcing, dydt[L.S_SPEEDS : L.S_SPEEDS + 10])
 
     dydt[L.S_R_UAV : L.S_R_UAV + 3] = v_uav
     quat_rate(

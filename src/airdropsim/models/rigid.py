@@ -15,9 +15,9 @@ import numpy as np
 
 from airdropsim.models import layout as L
 from airdropsim.models import work as W
-from airdropsim.models._generated.rigid_eom import mass_forcing
+from airdropsim.models._generated.rigid_eom import mass_forcing, solve_mass
 from airdropsim.models.deployment import deployment_attitude, deployment_velocity
-from airdropsim.models.linalg import cross_into, mtv_into, mv_into, mv_tuple, solve_spd_into
+from airdropsim.models.linalg import cross_into, mtv_into, mv_into, mv_tuple
 from airdropsim.models.loads import (
     chute_apparent_inertia,
     chute_apparent_mass,
@@ -146,7 +146,7 @@ def rhs(t, y, p, env, dydt, work):
     mass_forcing(coords, y[L.R_V : L.R_V + 6], kp, loads, mass, forcing)
     mv_into(c_nb, v, dydt[L.R_R_CM : L.R_R_CM + 3])
     quat_rate(y[L.R_Q : L.R_Q + 4], w, dydt[L.R_Q : L.R_Q + 4])
-    solve_spd_into(mass, forcing, dydt[L.R_V : L.R_V + 6])  # M is symmetric positive definite
+    solve_mass(mass, forcing, dydt[L.R_V : L.R_V + 6])  # M is symmetric positive definite
     return mv_tuple(c_nb, f_c), kp[3]
 
 
