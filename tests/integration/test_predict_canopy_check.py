@@ -159,7 +159,8 @@ def test_a_single_canopy_with_half_its_drag_is_not_the_canopys():
     # reason does not speak of calm air
     gusty = reference_scenario(['wind.turbulence="moderate"'])
     rough = predictions(weak, gusty, (2.5,), assimilate=False, canopy_sigmas=1.0)[2.5]
-    assert not rough.canopy_consistent and CALM_AIR_CAVEAT not in rough.reason
+    assert not rough.canopy_consistent and rough.reason.startswith("canopy:")
+    assert CALM_AIR_CAVEAT not in rough.reason
     calm = predictions(nominal, nominal, (2.5,), assimilate=False)[2.5]
     assert calm.canopy_consistent
     assert calm.drag_area_measured == pytest.approx(calm.drag_area_expected, rel=0.05)

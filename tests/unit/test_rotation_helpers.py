@@ -57,10 +57,33 @@ def test_dcm_to_quat_on_each_branch(diag):
     np.testing.assert_allclose(back, c, atol=1e-15)
 
 
-def test_a_matrix_off_orthogonal_goes_to_scipys_orthogonalisation():
-    """A DCM scaled by 1 + 1e-9 (its Gram matrix 2e-9 off the identity) is one scipy
-    orthogonalises first: the result is still scipy's, and a unit quaternion."""
-    c = Rotation.from_rotvec([0.3, -0.2, 1.1]).as_matrix() * (1.0 + 1e-9)
-    q = dcm_to_quat(c)
+@pytest.mark.parametrize(
+    "off",
+    [
+        np.diag([1.0 + 1e-4] * 3),  # the Gram diagonal 2e-4 off: beyond scipy's 1e-5
+        np.eye(3) + 1e-10 * np.array([[0, 1, 0], [0, 0, 0], [0, 0, 0]]),  # a shear
+    ],
+    ids=["scaled", "sheared"],
+)
+def test_a_matrix_off_orthogonal_goes_to_scipys_orthogonalisation(off, monkeypatch):
+    """A DCM that scipy would orthogonalise first (its Gram matrix off the identity
+    beyond ``np.isclose(..., atol=1e-12)``) is handed to scipy: the result is scipy's,
+    a unit quaternion, and the fallback did run."""
+    import airdropsim.models.uav_state as us
+
+    calls = []
+    real = us._dcm_to_quat_scipy
+    monkeypatch.setattr(us, "_dcm_to_quat_scipy", lambda c: calls.append(1) or real(c))
+    c = Rotation.from_rotvec([0.3, -0.2, 1.1]).as_matrix() @ off
+    q = us.dcm_to_quat(c)
+    assert calls == [1]
     assert np.array_equal(q, _scipy_quat(c))
     assert np.linalg.norm(q) == pytest.approx(1.0, abs=1e-15)
+
+
+def test_a_reflection_is_refused_as_scipy_refuses_it():
+    """A matrix with a negative determinant is no rotation: scipy's ValueError."""
+    with pytest.raises(ValueError, match="determinant"):
+        dcm_to_quat(np.diag([1.0, 1.0, -1.0]))
+    with pytest.raises(ValueError, match="determinant"):
+        dcm_to_quat(-Rotation.from_rotvec([0.3, -0.2, 1.1]).as_matrix())

@@ -216,7 +216,7 @@ def predict(
     if (inconsistent or followed) and s.wind.turbulence == "none":
         what = [f"found the canopy inconsistent at {inconsistent}"] if inconsistent else []
         if followed:
-            what.append(f"flew a stage the stream measured at {followed}")
+            what.append(f"flew a stage the stream measured at {followed}")  # of the updates
         err_console.print(
             f"note: in calm air the canopy check {' and '.join(what)} of {len(preds)} "
             "updates: the scenario has no turbulence, so a vertical gust reads as another "

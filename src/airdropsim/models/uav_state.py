@@ -59,15 +59,29 @@ class UavState:
 
 
 def dcm_to_quat(c: np.ndarray) -> np.ndarray:
-    """Scalar-first unit quaternion of the DCM ``c`` (columns: child axes in parent),
-    the sign chosen with a non-negative scalar part.
+    """Scalar-first unit quaternion of the DCM ``c``, with a non-negative scalar part.
 
     scipy's ``Rotation.from_matrix(c).as_quat()`` in plain float arithmetic: the same
     branch on the largest of the diagonal and the trace and the same sums, normalised by
-    the same Euclidean norm (Shepperd 1978), so the same numbers to the bit (a unit test
-    compares them on 100,000 rotations), at about 7 µs a call against scipy's 125 µs.
-    A matrix that scipy would orthogonalise first (its Gram matrix off the identity by
-    more than 1e-12, as scipy tests it) goes to scipy.
+    the same Euclidean norm (Shepperd 1978), at about 7 µs a call against scipy 1.17's
+    120 µs; the unit tests hold it equal to scipy's to the bit (20,000 rotations, and
+    100,000 when it was written).  That holds where scipy's compiled norm is not
+    contracted to fused multiply-adds (x86-64 wheels; the tests would show it elsewhere).
+    A matrix that scipy would not take as it is goes to scipy: one whose Gram matrix is
+    off the identity beyond ``np.isclose(..., atol=1e-12)`` (scipy's own test, there on
+    a BLAS product that can differ in the last bit) is orthogonalised by scipy first,
+    and one with a non-positive determinant (a reflection) is refused by scipy with its
+    ``ValueError``.
+
+    Parameters
+    ----------
+    c : array (3, 3)
+        Direction cosines: columns are the child axes in parent axes.
+
+    Returns
+    -------
+    array (4,)
+        ``(w, x, y, z)``, unit norm, ``w >= 0``.
 
     References
     ----------
@@ -80,6 +94,13 @@ def dcm_to_quat(c: np.ndarray) -> np.ndarray:
             gram = m[i][0] * m[j][0] + m[i][1] * m[j][1] + m[i][2] * m[j][2]
             if not abs(gram - (i == j)) <= 1e-12 + 1e-5 * (i == j):
                 return _dcm_to_quat_scipy(c)
+    det = (
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    )
+    if not det > 0.0:
+        return _dcm_to_quat_scipy(c)
     trace = m[0][0] + m[1][1] + m[2][2]
     decision = (m[0][0], m[1][1], m[2][2], trace)
     choice = 0  # the first largest, as argmax

@@ -66,8 +66,18 @@ def cross3(a, b):
     """``np.cross(a, b)`` of two 3-vectors, in plain float arithmetic.
 
     The same products and differences in the same order as numpy's (so the same
-    numbers to the bit) without ``np.cross``'s axis handling, which costs about 40 µs a
-    call against 3 µs here: the hand-offs between models call it once per sample.
+    numbers to the bit) without ``np.cross``'s axis handling, which costs 25-40 µs a
+    call against 3 µs here: the hand-offs between models call it a few times a sample.
+
+    Parameters
+    ----------
+    a, b : sequence of 3 floats
+        The two vectors (any sequence; not batched).
+
+    Returns
+    -------
+    array (3,)
+        ``a x b``.
     """
     a0, a1, a2 = (float(v) for v in a)
     b0, b1, b2 = (float(v) for v in b)
