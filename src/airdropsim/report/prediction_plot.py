@@ -57,9 +57,10 @@ def plot_predictions(
     if late.any():
         ax_t.plot(t[late], med[late], "x", color="tab:red", ms=4, label="late update")
     odd = np.array([not p.canopy_consistent for p in preds])
-    if odd.any():  # the stream contradicts the canopy flown: the advice is wait
+    if odd.any():  # the stream contradicts the canopy flown: the advice is wait (an abort stays)
         ax_t.plot(t[odd], np.where(np.isfinite(med[odd]), med[odd], t[odd]), "s", mfc="none",
-                  color="tab:orange", ms=5, label="canopy inconsistent (advice: wait)")  # fmt: skip
+                  color="tab:orange", ms=5,
+                  label="canopy inconsistent (advice: wait, or abort)")  # fmt: skip
     changes = [p for q, p in zip(preds, preds[1:], strict=False) if p.stage != q.stage]
     for i, p in enumerate(changes):  # the canopy stage flown changed at this update
         followed = p.stage_source == "stream"
