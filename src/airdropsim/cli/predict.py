@@ -48,7 +48,12 @@ def predict(
     ] = None,
     scenario: Annotated[
         Path | None,
-        typer.Option("--scenario", metavar="FILE", help="scenario TOML with its [dispersion]"),
+        typer.Option(
+            "--scenario",
+            metavar="FILE",
+            help="scenario TOML with its [dispersion] (default: the embedded reference, in "
+            "calm air: give wind.turbulence for a flight in turbulence)",
+        ),
     ] = None,
     model: ModelOpt = "multibody",
     end_point: Annotated[
