@@ -223,6 +223,7 @@ def test_bad_replay_is_one_line_and_exit_2(logs, tmp_path, edit, fragment):
         ("--ensemble-size", "2", "--ensemble-size: must be an integer >= 16, got 2"),
         ("--canopy-sigmas", "0", "--canopy-sigmas: must be a positive number (inf: no check)"),
         ("--canopy-sigmas", "nan", "--canopy-sigmas: must be a positive number"),
+        ("--deadline", "-5", "--deadline: must be a positive number of milliseconds, got -5.0"),
     ],
 )
 def test_a_bad_predictor_setting_is_one_line_and_exit_2(logs, tmp_path, option, value, fragment):

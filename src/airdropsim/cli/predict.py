@@ -11,6 +11,7 @@ is one line, exit 2); a live stream skips bad messages with a warning and ends a
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -146,6 +147,8 @@ def predict(
         raise InputError("give exactly one of --replay FILE and --mavlink ADDRESS")
     if samples is not None:
         min_samples = max_samples = samples
+    if not (math.isfinite(deadline) and deadline > 0):  # in the option's ms, not in s
+        raise InputError(f"--deadline: must be a positive number of milliseconds, got {deadline!r}")
     from airdropsim.predict.settings import PredictorSettings, PredictorSettingsError
 
     try:
