@@ -176,3 +176,28 @@ def test_bad_input_is_rejected():
         batch.integrate_scenarios(
             [reference_scenario(), reference_scenario(["integrator.rtol=1e-8"])], "pointmass"
         )
+
+
+def test_a_body_that_reads_only_the_air_velocity_steps_across_the_turbulence_samples():
+    """The folded UAV alone (the rigid model without its canopy: no apparent mass, so
+    no air acceleration read) thrown from 500 m at the deployment's 40 m/s through
+    moderate Dryden turbulence (it lands about 350 m on, after 9.7 s). Its right-hand
+    side is smooth (C1) across the turbulence table's samples, so without the stop there
+    (``knots=False``, the fall's solver) it takes fewer calls (measured 914 against
+    1,352) and lands where the integration stopped at every sample lands, within the
+    integrator's own error: 1e-3 m is 30 times the measured 3.3e-5 m (rtol = atol =
+    1e-6) and 50 times under the engine accuracy test's 0.05 m."""
+    from airdropsim.integrate.handoffs import uav_only_params
+
+    s = reference_scenario(['wind.turbulence="moderate"', "wind.turbulence_seed=5"])
+    spec = get_model("rigid")
+    p = uav_only_params(pack_params(s))
+    env = environment(s, 120.0)
+    y0 = spec.initial_state(s, p, env)[None, :]
+    stopped = batch.integrate_batch("rigid", y0, p, env, 0.0, 120.0, knots=True)
+    across = batch.integrate_batch("rigid", y0, p, env, 0.0, 120.0, knots=False)
+    assert stopped.status[0] == across.status[0] == batch.STATUS_GROUND
+    assert across.nfev[0] < 0.9 * stopped.nfev[0]
+    land = [spec.uav_state(r.y_final[0], p).r[[0, 2]] for r in (stopped, across)]
+    assert np.hypot(*(land[0] - land[1])) < 1e-3
+    assert abs(stopped.t_final[0] - across.t_final[0]) < 1e-4

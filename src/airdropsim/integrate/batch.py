@@ -249,6 +249,7 @@ def integrate_batch(
     criteria_rows: np.ndarray | None = None,
     monitor: bool = False,
     env_rows: np.ndarray | None = None,
+    knots: bool = True,
 ) -> BatchResult:
     """Integrate ``n`` independent samples of one model from ``t0`` to their stop.
 
@@ -298,6 +299,10 @@ def integrate_batch(
     env_rows
         With an :class:`EnvironmentBatch`: the row of it each sample flies in (default:
         row ``j`` for sample ``j``).
+    knots
+        End every step on the next sample of the turbulence table (default): needed
+        where the model reads the air's acceleration, which has a kink there
+        (``segment.StopRule``).
     """
     spec = MODELS.get(model_name) or get_model(model_name)
     state_size, n_params = spec.state_size, spec.n_params
@@ -350,8 +355,9 @@ def integrate_batch(
     )
     opt = SolverOptions(float(rtol), float(atol), float(max_step), int(max_steps), float(blowup))
     stop = StopRule(
-        int(event), int(event_direction), bool(watch), bool(monitor), spec.gravity_index
-    )
+        int(event), int(event_direction), bool(watch), bool(monitor), spec.gravity_index,
+        bool(knots),
+    )  # fmt: skip
     # one sample (or one thread): skip the thread pool, whose wake-up costs
     # milliseconds on a loaded machine; the per-sample code is the same either way
     kernel = _integrate_serial if n == 1 or threads == 1 else _integrate_parallel

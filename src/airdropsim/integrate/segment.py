@@ -96,7 +96,10 @@ class StopRule(NamedTuple):
     ``event_id``/``direction``: a stop event of ``events.py`` and its crossing direction
     (+1 up, -1 down, 0 both); ``watch``: test the sample's criteria set at the output
     rows; ``monitor``: follow the flight envelope; ``gravity_index``: where the model's
-    parameter vector holds g (for the load factor).
+    parameter vector holds g (for the load factor); ``knots``: end every step on the next
+    sample of the turbulence table, where the air's acceleration (which the canopy's
+    apparent-mass reaction reads) has a kink (False: the model reads the air's velocity
+    only, smooth across the samples).
     """
 
     event_id: int
@@ -104,6 +107,7 @@ class StopRule(NamedTuple):
     watch: bool
     monitor: bool
     gravity_index: int
+    knots: bool
 
 
 @numba.njit(cache=True, nogil=True)
@@ -233,9 +237,10 @@ def integrate_segment(
 
         # --- one accepted step (after any number of rejections) --------------------
         # a step ends at the next piece of the wind's time history (the turbulence
-        # samples), so that it integrates a smooth right-hand side; the step-size
-        # proposal is kept across such a shortened step
-        t_knot = next_wind_knot(env, t, min_step)
+        # samples), so that it integrates a smooth right-hand side, where the model reads
+        # the air's acceleration (``stop.knots``); the step-size proposal is kept across
+        # such a shortened step
+        t_knot = next_wind_knot(env, t, min_step) if stop.knots else math.inf
         # the model's damped linear oscillators, frozen over the step: propagated exactly
         m_osc = dispatch.oscillators(model_id, t, y, p, env, osc, work)
         rejected = False
