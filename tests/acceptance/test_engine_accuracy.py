@@ -1,8 +1,9 @@
 """The compiled engine at the scenario tolerances against solve_ivp DOP853 at rtol 1e-10.
 
 The compiled Dormand-Prince propagates the canopy modes exactly (``integrate/lawson.py``)
-and ends its steps on the turbulence samples; this checks that neither gives up
-accuracy.  Over 200 dispersed samples of the reference campaign (calm, and 40 in moderate
+and, where a canopy's apparent mass reads the air's acceleration, ends its steps on the
+turbulence samples (the folded UAV's fall steps across them); this checks that neither
+gives up accuracy.  Over 200 dispersed samples of the reference campaign (calm, and 40 in moderate
 turbulence), the impact point agrees within 0.05 m and the release time within one
 output step (``integrator.output_dt``); along dispersed descents the canopy's modal
 coordinates agree within 1 % of their excursion (their range, or their largest value for

@@ -201,3 +201,41 @@ def test_a_body_that_reads_only_the_air_velocity_steps_across_the_turbulence_sam
     land = [spec.uav_state(r.y_final[0], p).r[[0, 2]] for r in (stopped, across)]
     assert np.hypot(*(land[0] - land[1])) < 1e-3
     assert abs(stopped.t_final[0] - across.t_final[0]) < 1e-4
+
+
+@pytest.mark.parametrize("plan_name", ["folded_fall", "level_flight"])
+def test_only_the_phases_that_read_the_air_acceleration_stop_on_the_turbulence_samples(
+    plan_name, monkeypatch
+):
+    """The wiring, over whole plans in moderate turbulence (one sample, compiled engine):
+    every engine call under a canopy with its apparent mass (the multibody descent and
+    inflation, the released canopy) stops on the turbulence samples; the folded UAV
+    alone (ejection, fall), the line stretch and the flying UAV do not
+    (``ModelSpec.reads_air_acceleration``)."""
+    from airdropsim.analysis.montecarlo import sample_scenario
+    from airdropsim.integrate import engines
+    from airdropsim.integrate.engines import engine_for
+    from airdropsim.integrate.plans import folded_fall_plan, mission_plan
+    from airdropsim.integrate.runner import run_plan
+
+    calls = []
+    real = engines._batch.integrate_batch
+
+    def spy(model_name, y0s, params, *args, knots=True, **kwargs):
+        apparent = bool(np.any(np.atleast_2d(params)[:, L.P_CH_APPARENT] > 0.5))
+        calls.append((model_name, apparent, knots))
+        return real(model_name, y0s, params, *args, knots=knots, **kwargs)
+
+    monkeypatch.setattr(engines._batch, "integrate_batch", spy)
+    base = reference_scenario(['wind.turbulence="moderate"'])
+    sample = sample_scenario(base, 3, 0)[1]
+    plan = folded_fall_plan() if plan_name == "folded_fall" else mission_plan("level_flight")
+    run_plan(plan, [sample], "multibody", engine_for("batch", 1))
+    models = {m for m, _, _ in calls}
+    assert "multibody" in models and "rigid" in models
+    if plan_name == "level_flight":
+        assert {"flight", "pack"} <= models
+    for model, apparent, knots in calls:
+        expected = model in ("multibody", "rigid", "pointmass") and apparent
+        assert knots is expected, (model, apparent, knots)
+    assert any(k for _, _, k in calls) and not all(k for _, _, k in calls)

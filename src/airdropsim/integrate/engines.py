@@ -55,19 +55,12 @@ ENGINES = ("batch", "scipy")
 
 @dataclass(frozen=True)
 class Solver:
-    """Step control of a segment: ``solve_ivp``'s method and tolerances.
-
-    ``knots``: the compiled engine ends every step on the next sample of the turbulence
-    table (``segment.StopRule``), needed where the model reads the air's acceleration
-    (the canopy's apparent-mass reaction), which has a kink at each sample; False for
-    a body that reads only the air's velocity, which is smooth (C1) across them.
-    """
+    """Step control of a segment: ``solve_ivp``'s method and tolerances."""
 
     method: str
     rtol: float
     atol: float
     max_step: float
-    knots: bool = True
 
 
 @dataclass
@@ -148,7 +141,10 @@ class CompiledEngine(Engine):
             criteria_rows=seg.criteria,
             monitor=seg.monitor,
             env_rows=seg.env_rows,
-            knots=seg.solver.knots,
+            # steps end on the turbulence samples only where the model reads the
+            # air's acceleration, which has a kink there (ModelSpec.reads_air_acceleration)
+            knots=seg.model.reads_air_acceleration is not None
+            and seg.model.reads_air_acceleration(seg.p),
         )
         rows = [r.rows(j) for j in range(n)] if grid is not None else None
         messages = [

@@ -9,9 +9,7 @@ A :class:`Phase` names
   it may switch the model), and ``leave``, which records the numbers of its end event;
 * its stop (:class:`Duration`, :class:`Until`, :class:`Event`, :class:`Watch`,
   :class:`Trigger`, :class:`Ground`);
-* which solver settings it uses (``descent`` or ``fall``: ``[integrator]``'s, the fall's
-  steps not ending on the turbulence table's samples; ``flight``: ``[flight.pullup]``'s,
-  ``Run.solver``), which
+* which solver settings it uses (``[integrator]`` or ``[flight.pullup]``), which
   evaluation counter it adds to, what ground contact means in it, whether it follows the
   flight envelope, the spacing of its recorded rows, and which samples fly it at all
   (``applies``; e.g. not the ejection after a start from an external inflated state).

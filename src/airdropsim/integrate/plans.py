@@ -448,7 +448,6 @@ def folded_fall_plan() -> Plan:
             ),
             enter=_cut_to_fall,
             leave=_impact,
-            solver="fall",
             counter="fall",
         ),
     )

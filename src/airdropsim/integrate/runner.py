@@ -148,16 +148,12 @@ class Run:
         self.fail(j, "numerical", "numerical", f"{phase}: {message}")
 
     def solver(self, name: str) -> Solver:
-        """The step control of a phase's ``solver``: ``flight`` (``flight.pullup``'s),
-        ``fall`` or ``descent`` (``integrator``'s).  The flying and the falling UAV read
-        the air's velocity only, so their steps need not end on the turbulence table's
-        samples (``Solver.knots``); the descent's canopy reads its acceleration."""
         s = self.scenarios[0]
         if name == "flight":
             pu = s.flight.pullup
-            return Solver(pu.method, pu.rtol, pu.atol, pu.max_step, knots=False)
+            return Solver(pu.method, pu.rtol, pu.atol, pu.max_step)
         ig = s.integrator
-        return Solver(ig.method, ig.rtol, ig.atol, ig.max_step, knots=name != "fall")
+        return Solver(ig.method, ig.rtol, ig.atol, ig.max_step)
 
     # --- one engine call ------------------------------------------------------------
     def segment(

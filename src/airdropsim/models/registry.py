@@ -117,6 +117,13 @@ class ModelSpec:
         ``(y) -> {name: column}``: output columns of this model only.
     mass_centre : callable or None
         ``(y, p) -> (n, 3)`` system mass centre, ground frame, m.
+    reads_air_acceleration : callable or None
+        ``(p) -> bool``: whether the right-hand side reads the air's acceleration with
+        any of the parameter vectors ``p`` ((w,) or (n, w)): the canopy's apparent-mass
+        reaction, ``+m_a Dw/Dt``.  That acceleration has a kink at every sample of the
+        turbulence table, so the compiled engine ends its steps there
+        (``segment.StopRule.knots``); None: the model reads the air's velocity only,
+        which is smooth (C1) across them.
     """
 
     name: str
@@ -132,6 +139,7 @@ class ModelSpec:
     from_uav: Callable | None = None
     equilibrium: Callable | None = None
     fall_model: str = "rigid"
+    reads_air_acceleration: Callable | None = None
 
     @property
     def state_size(self) -> int:
@@ -191,6 +199,13 @@ def _cm(module: ModuleType) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     return mass_centre
 
 
+def _canopy_apparent_mass(p: np.ndarray) -> bool:
+    """Whether any of the parameter vectors ``p`` has the canopy's apparent mass on
+    (``P_CH_APPARENT``): the descent models then read the air's acceleration (the
+    folded UAV alone, ``handoffs.uav_only_params``, has it off)."""
+    return bool(np.any(np.atleast_2d(p)[:, L.P_CH_APPARENT] > 0.5))
+
+
 #: Every model, in the order of the compiled ids.
 MODELS: dict[str, ModelSpec] = {
     spec.name: spec
@@ -208,6 +223,7 @@ MODELS: dict[str, ModelSpec] = {
             _cm(multibody),
             multibody.state_from_uav,
             multibody.modal_equilibrium,
+            reads_air_acceleration=_canopy_apparent_mass,
         ),
         ModelSpec(
             "rigid",
@@ -221,6 +237,7 @@ MODELS: dict[str, ModelSpec] = {
             None,
             _cm(rigid),
             rigid.state_from_uav,
+            reads_air_acceleration=_canopy_apparent_mass,
         ),
         ModelSpec(
             "pointmass",
@@ -236,6 +253,7 @@ MODELS: dict[str, ModelSpec] = {
             pointmass.state_from_uav,
             None,
             "pointmass",
+            reads_air_acceleration=_canopy_apparent_mass,
         ),
         ModelSpec(
             "flight",
