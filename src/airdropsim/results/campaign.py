@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from airdropsim.results.netcdf import DatasetSpec, write_dataset
+
 __all__ = [
     "SAMPLE_COLUMNS",
     "TMP_SUFFIX",
@@ -322,10 +324,9 @@ class CampaignResult:
     def write_summary(self, path: str | Path) -> Path:
         return write_json(path, self.summary)
 
-    def to_xarray(self):
-        """``xarray.Dataset`` on the ``sample`` dimension, units and inputs as attributes."""
-        import xarray as xr
-
+    def dataset_spec(self) -> DatasetSpec:
+        """The variables of ``montecarlo.nc``: the ``sample`` dimension, every column with
+        its units, and the campaign's identity, nominal and summary as JSON attributes."""
         index = np.asarray(self.columns["index"], dtype=np.int64)
         data = {}
         for name, values in self.columns.items():
@@ -340,7 +341,7 @@ class CampaignResult:
                 attrs = {"long_name": f"dispersed input {name}", "scenario_key": name}
             if a.dtype.kind in "US":
                 a = a.astype(object)
-            data[_var_name(name)] = ("sample", a, attrs)
+            data[_var_name(name)] = (("sample",), a, attrs)
         attrs = {
             "title": "airdropsim Monte Carlo campaign",
             "config": json.dumps(_finite(self.config)),
@@ -348,13 +349,15 @@ class CampaignResult:
             "summary": json.dumps(_finite(self.summary)),
             "dispersed_inputs": json.dumps(self.dispersed),
         }
-        return xr.Dataset(data, coords={"sample": ("sample", index)}, attrs=attrs)
+        return DatasetSpec({"sample": (("sample",), index, {})}, data, attrs)
+
+    def to_xarray(self):
+        """``xarray.Dataset`` on the ``sample`` dimension, units and inputs as attributes."""
+        return self.dataset_spec().to_xarray()
 
     def write_netcdf(self, path: str | Path) -> Path:
-        """Write ``montecarlo.nc`` (h5netcdf engine)."""
-        path = Path(path)
-        self.to_xarray().to_netcdf(path, engine="h5netcdf")
-        return path
+        """Write ``montecarlo.nc`` (the Dataset of :meth:`to_xarray`, with h5netcdf)."""
+        return write_dataset(path, self.dataset_spec())
 
 
 def _var_name(key: str) -> str:

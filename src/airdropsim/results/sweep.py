@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from airdropsim.results.netcdf import DatasetSpec, write_dataset
+
 #: Required columns of sweep.csv, with units.
 SWEEP_COLUMNS: dict[str, str] = {
     "horizontal_speed": "m/s",
@@ -89,16 +91,15 @@ class SweepResult:
                 w.writerow({k: _csv_value(r.get(k)) for k in names})
         return path
 
-    def to_xarray(self):
-        """``xarray.Dataset`` of the trajectories and the table on the case axes."""
-        import xarray as xr
-
+    def dataset_spec(self) -> DatasetSpec:
+        """The variables of ``sweep.nc``: the trajectories and the table on the case axes
+        (each axis a coordinate with its scenario key) and on time."""
         dims = [_dim(k) for k in self.axes]
         coords = {
-            d: (d, np.asarray(v, dtype=float))
-            for d, v in zip(dims, self.axes.values(), strict=True)
+            d: ((d,), np.asarray(v, dtype=float), {"scenario_key": k})
+            for d, (k, v) in zip(dims, self.axes.items(), strict=True)
         }
-        coords["t"] = ("t", self.t, {"units": "s"})
+        coords["t"] = (("t",), self.t, {"units": "s"})
         data = {
             name: ((*dims, "t"), values, {"long_name": f"trajectory {name}"})
             for name, values in self.trajectories.items()
@@ -108,16 +109,15 @@ class SweepResult:
                 continue
             values = self.grid(name)
             data[name] = (tuple(dims), values, {"units": unit})
-        ds = xr.Dataset(data, coords=coords, attrs={"model": self.model})
-        for k, d in zip(self.axes, dims, strict=True):
-            ds[d].attrs["scenario_key"] = k
-        return ds
+        return DatasetSpec(coords, data, {"model": self.model})
+
+    def to_xarray(self):
+        """``xarray.Dataset`` of the trajectories and the table on the case axes."""
+        return self.dataset_spec().to_xarray()
 
     def write_netcdf(self, path: str | Path) -> Path:
-        """Write ``sweep.nc`` (h5netcdf engine)."""
-        path = Path(path)
-        self.to_xarray().to_netcdf(path, engine="h5netcdf")
-        return path
+        """Write ``sweep.nc`` (the Dataset of :meth:`to_xarray`, with h5netcdf)."""
+        return write_dataset(path, self.dataset_spec())
 
 
 def _dim(key: str) -> str:
