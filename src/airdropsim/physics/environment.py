@@ -31,6 +31,9 @@ from airdropsim.physics.atmosphere import isa_density
 from airdropsim.physics.turbulence_table import next_knot
 from airdropsim.physics.wind import (
     N_WIND_PARAMS,
+    W_GUST_AMPLITUDE,
+    W_GUST_DURATION,
+    W_GUST_START_TIME,
     W_TURB_ON,
     pack_wind_params,
     wind_components,
@@ -201,13 +204,25 @@ def wind_acceleration_into(env, t, height_agl, out):
 def next_wind_knot(env, t, min_gap):
     """The next time after ``t + min_gap`` where the wind's time history changes piece.
 
-    The turbulence samples (``physics/turbulence_table.py``: one cubic between two of
-    them), +inf without turbulence.  An integration step that ends there integrates a
-    smooth wind.
+    The pieces are those of the turbulence table (``physics/turbulence_table.py``: one
+    cubic between two of its samples) and of the discrete gust (``physics/wind.py``:
+    the 1-cosine pulse starts and ends with a jump in the rate of the air's
+    acceleration); +inf when the wind has neither.  An integration step that ends there
+    integrates a smooth wind.
     """
-    if env.wind[W_TURB_ON] == 0.0:
-        return math.inf
-    return next_knot(t, env.turb_t0, env.turb_dt, env.turbulence.shape[0], min_gap)
+    t_next = math.inf
+    p = env.wind
+    if p[W_TURB_ON] != 0.0:
+        t_next = next_knot(t, env.turb_t0, env.turb_dt, env.turbulence.shape[0], min_gap)
+    if p[W_GUST_DURATION] > 0.0 and p[W_GUST_AMPLITUDE] != 0.0:
+        t_on = p[W_GUST_START_TIME]
+        t_off = t_on + p[W_GUST_DURATION]
+        after = t + min_gap
+        if t_on > after:
+            t_next = min(t_next, t_on)
+        elif t_off > after:
+            t_next = min(t_next, t_off)
+    return t_next
 
 
 @numba.njit(cache=True, nogil=True)
