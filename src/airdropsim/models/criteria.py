@@ -32,7 +32,9 @@ Detection (``release.detection``: one option for every command)
     ``"continuous"`` (default): the criteria are watched on the integrator's dense
     output; the first time they all hold is located to ~1e-12 s (on the side where they
     hold), and they must then hold for the dwell without a break (a "criteria lost" event
-    restarts the watch).  The result does not depend on the output grid.
+    restarts the watch).  The result does not depend on the output grid.  The smallest
+    margin is tested at the step ends (as ``solve_ivp`` tests its events), so a window
+    that opens and closes inside one step is not seen (docs/mission.md).
     ``"sampled"``: the criteria are tested at the output rows (``integrator.output_dt``),
     as on a sampled record: the first row from which they have held at every row for the
     dwell (the paper's reading of a trajectory; a release computer sampling at the
