@@ -26,7 +26,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from airdropsim.integrate import batch as _batch
-from airdropsim.integrate.events import EVENT_CRITERIA, EVENT_NONE, event_value
+from airdropsim.integrate.events import (
+    EVENT_CRITERIA,
+    EVENT_NONE,
+    crossed,
+    event_value,
+    watch_points,
+)
 from airdropsim.integrate.segment import (
     BLOWUP,
     MON_MAX_ALPHA,
@@ -277,13 +283,19 @@ class ScipyEngine(Engine):
             t_stop, i = min(fired)
             y_stop = np.asarray(sol.y_events[i][0], dtype=float)
             status = STATUS_GROUND if i == 0 else STATUS_EVENT
-            if status == STATUS_EVENT and seg.event == EVENT_CRITERIA:
-                t_stop, y_stop = _past_the_crossing(
-                    sol.sol, t_stop, y_stop, seg.direction, seg.event, model_id, p, env, c
-                )
         else:  # the solver's own last step end, not an interpolation
             t_stop, y_stop = float(sol_t[-1]), sol_y[-1].copy()
             status = STATUS_T_END
+        if seg.event == EVENT_CRITERIA:  # tested inside the long steps too (events.py)
+            inside = _crossing_inside_steps(
+                sol.sol, stop, seg.direction, criteria.dwell_of(c), t_stop, status == STATUS_EVENT
+            )
+            if inside is not None:
+                t_stop, y_stop, status = inside, np.asarray(sol.sol(inside)), STATUS_EVENT
+            if status == STATUS_EVENT:
+                t_stop, y_stop = _past_the_crossing(
+                    sol.sol, t_stop, y_stop, seg.direction, seg.event, model_id, p, env, c
+                )
         # each row on its own (a row's bits must not depend on which others are asked)
         row_t = grid[grid <= t_stop]
         row_y = np.array([sol.sol(tk) for tk in row_t]).reshape(len(row_t), len(y0))
@@ -339,6 +351,50 @@ def _past_the_crossing(dense, t, y, direction, event, model_id, p, env, c):
     return t, y
 
 
+def _crossing_inside_steps(dense, value, direction, dwell, t_stop, solver_event):
+    """The first crossing of the criteria event ``value(t, y)`` in ``direction`` that the
+    solver's step ends miss, before ``t_stop`` (``dwell``: the criteria set's, s); None
+    when there is none.
+
+    Tested at the interior points of each step of ``dense`` (an ``OdeSolution``) as the
+    compiled engine tests them (``events.watch_points``; ``segment.integrate_segment``),
+    located by Brent's method with ``solve_ivp``'s own tolerance.  ``solver_event``: the
+    solver's own crossing of the event at ``t_stop``, kept when it is in the same part of
+    a step (so that a run with no window missed keeps its bits).
+    """
+    from scipy.optimize import brentq
+
+    def f(t):
+        return value(t, dense(t))
+
+    ts = dense.ts
+    for i in range(len(ts) - 1):
+        t0, t1 = float(ts[i]), float(ts[i + 1])
+        if t0 >= t_stop:
+            return None
+        n = watch_points(t1 - t0, direction, dwell)
+        if n == 0:
+            continue
+        times = [t0] + [t0 + (t1 - t0) * (j / (n + 1)) for j in range(1, n + 1)] + [t1]
+        values = [f(t) for t in times]
+        bracket = None
+        for j in range(1, n + 1):  # the interior points first
+            if crossed(values[j - 1], values[j], direction):
+                bracket = (times[j - 1], times[j])
+                break
+        if bracket is None and not crossed(values[0], values[-1], direction):
+            if crossed(values[n], values[-1], direction):  # the last part, missed by the ends
+                bracket = (times[n], t1)
+        if bracket is None:
+            continue
+        lo, hi = bracket
+        if lo >= t_stop or (solver_event and t_stop <= hi):  # the solver's crossing first
+            return None
+        t_root = float(lo if f(lo) == 0.0 else brentq(f, lo, hi, xtol=4 * EPS, rtol=4 * EPS))
+        return t_root if t_root < t_stop else None
+    return None
+
+
 def _first_watch_row(model_id, t, y, p, env, c) -> int:
     """The row at which the sampled watch fires (``models.criteria.first_held``), or -1."""
     margins = np.empty(criteria.MAX_CRITERIA)
@@ -350,6 +406,9 @@ def _first_watch_row(model_id, t, y, p, env, c) -> int:
         holds[i] = criteria.all_hold(c, margins)
     return int(criteria.first_held(t, holds, criteria.dwell_of(c))[1])
 
+
+#: machine epsilon: ``solve_ivp``'s event tolerance is 4 of it
+EPS = float(np.finfo(float).eps)
 
 #: What ``--engine`` accepts: ``auto`` picks the compiled engine when it can.
 ENGINE_CHOICES = ("auto", *ENGINES)

@@ -13,6 +13,14 @@ Crossings are checked at the step ends, as ``solve_ivp`` does, and located on th
 step's dense output by Brent's method to about 1e-12 s.  The ``solve_ivp`` reference
 engine evaluates the same compiled :func:`event_value`.
 
+A criteria event is also tested inside a step longer than :data:`WATCH_INTERVAL`, on its
+dense output at equally spaced points (:func:`watch_points`, both engines): a window in
+which the criteria hold (or are lost) that opens and closes between two step ends is
+then seen when it lasts :data:`WATCH_INTERVAL` or more.  Without it the watch depended
+on the step size: under a discrete gust a 10-ms window of holding was seen by DOP853
+at 1e-10 and not by RK45 at the default tolerance, whose release came 2.7 s later
+(docs/mission.md, "Event functions").
+
 References
 ----------
 Brent, R. P., *Algorithms for Minimization without Derivatives*, Prentice-Hall, 1973,
@@ -35,7 +43,10 @@ __all__ = [
     "EVENT_NONE",
     "crossed",
     "event_value",
+    "WATCH_INTERVAL",
+    "crossing_inside",
     "locate",
+    "watch_points",
 ]
 
 EVENT_NONE = 0
@@ -50,6 +61,25 @@ EVENT_NAMES = {
 #: absolute tolerance of an event time, s (Brent adds 2 eps |t|)
 EVENT_XTOL = 1e-12
 EVENT_MAX_ITER = 200
+#: longest interval between two tests of a criteria event inside a step, s: a window of
+#: holding this long is always seen (a release computer's watch at 100 Hz)
+WATCH_INTERVAL = 0.01
+
+
+@numba.njit(cache=True, nogil=True)
+def watch_points(h, direction, dwell):
+    """How many equally spaced interior points of a step of length ``h`` (s) a criteria
+    event is tested at: enough that no two tests are more than :data:`WATCH_INTERVAL`
+    apart (point ``j`` of ``n`` at ``t + h j/(n+1)``), none when ``h <= WATCH_INTERVAL``.
+
+    Also none for the start of a watch (``direction`` > 0) whose criteria must then hold
+    for a ``dwell`` (s) of at least ``h``: a window that opens and closes inside the step
+    is shorter than the dwell and could not have released (the loss of the criteria
+    during a dwell, ``direction`` < 0, is always tested).
+    """
+    if not (h > WATCH_INTERVAL) or (direction > 0 and dwell >= h):
+        return 0
+    return int(np.ceil(h / WATCH_INTERVAL)) - 1
 
 
 @numba.njit(cache=True, nogil=True)
@@ -79,9 +109,34 @@ def crossed(g_old, g_new, direction):
 
 
 @numba.njit(cache=True, nogil=True)
-def _value_at(event_id, model_id, t, t_old, h, y, r, p, env, c, ybuf, dcm, work):
-    """UAV height (``event_id`` 0) or stop-event value on the step's dense output."""
-    dense_eval(y, r, (t - t_old) / h, ybuf)
+def crossing_inside(
+    event_id, model_id, t, h, e_old, direction, n, y, r, p, env, c, ybuf, dcm, work
+):  # fmt: skip
+    """The first part of the step from ``t`` (length ``h``, dense output ``y``, ``r``)
+    where the stop event crosses in ``direction``, tested at its ``n`` interior points
+    (:func:`watch_points`).
+
+    Returns ``(found, t_a, t_b, e_a, e_b)``: the bracket and its values when ``found``;
+    otherwise ``(t_a, e_a)`` is the last interior point, from which the caller tests the
+    step's end.
+    """
+    t_a = t
+    e_a = e_old
+    for j in range(1, n + 1):
+        t_j = t + h * (j / (n + 1))
+        e_j = _value_at(event_id, model_id, t_j, t, h, y, r, p, env, c, ybuf, dcm, work)
+        if crossed(e_a, e_j, direction):
+            return True, t_a, t_j, e_a, e_j
+        t_a = t_j
+        e_a = e_j
+    return False, t_a, t_a, e_a, e_a
+
+
+@numba.njit(cache=True, nogil=True)
+def _value_at(event_id, model_id, t, t_step, h, y, r, p, env, c, ybuf, dcm, work):
+    """UAV height (``event_id`` 0) or stop-event value on the dense output of the step
+    from ``t_step``."""
+    dense_eval(y, r, (t - t_step) / h, ybuf)
     if event_id == EVENT_NONE:
         return dispatch.uav_height(model_id, ybuf, p, dcm)
     return event_value(event_id, model_id, t, ybuf, p, env, c, work)
@@ -89,10 +144,12 @@ def _value_at(event_id, model_id, t, t_old, h, y, r, p, env, c, ybuf, dcm, work)
 
 @numba.njit(cache=True, nogil=True)
 def locate(
-    event_id, model_id, t_old, t_new, g_old, g_new, h, y, r, p, env, c, ybuf, dcm, side, work
-):
+    event_id, model_id, t_step, t_old, t_new, g_old, g_new, h, y, r, p, env, c, ybuf, dcm,
+    side, work,
+):  # fmt: skip
     """Time of the zero of the UAV height (``event_id`` 0) or of the stop event inside the
-    step, by Brent's method.  The bracket is ``[t_old, t_new]``, signs opposite.
+    step from ``t_step`` (its dense output: ``y``, ``r``, ``h``), by Brent's method.  The
+    bracket is ``[t_old, t_new]`` (the step, or a part of it), signs opposite.
 
     ``side`` 0 returns Brent's best estimate; +1 (-1) the end of the final bracket (at
     most ``EVENT_XTOL`` wide) where the function is positive (negative): after a
@@ -137,7 +194,7 @@ def locate(
             step = 4.0 * eps * max(1.0, abs(b))
             for k in range(1, 257):
                 tk = min(b + k * step, t_new)
-                gk = _value_at(event_id, model_id, tk, t_old, h, y, r, p, env, c, ybuf, dcm, work)
+                gk = _value_at(event_id, model_id, tk, t_step, h, y, r, p, env, c, ybuf, dcm, work)
                 if (side > 0 and gk > 0.0) or (side < 0 and gk < 0.0) or tk >= t_new:
                     return tk
             return t_new
@@ -170,5 +227,5 @@ def locate(
             b += d
         else:
             b += tol if m > 0.0 else -tol
-        fb = _value_at(event_id, model_id, b, t_old, h, y, r, p, env, c, ybuf, dcm, work)
+        fb = _value_at(event_id, model_id, b, t_step, h, y, r, p, env, c, ybuf, dcm, work)
     return b

@@ -31,7 +31,15 @@ import numba
 import numpy as np
 
 from airdropsim.integrate import lawson, rk45
-from airdropsim.integrate.events import EVENT_CRITERIA, EVENT_NONE, crossed, event_value, locate
+from airdropsim.integrate.events import (
+    EVENT_CRITERIA,
+    EVENT_NONE,
+    crossed,
+    crossing_inside,
+    event_value,
+    locate,
+    watch_points,
+)
 from airdropsim.models import criteria, dispatch
 from airdropsim.models import work as W
 from airdropsim.models.oscillators import MAX_OSCILLATORS, OSC_SIZE
@@ -289,24 +297,48 @@ def integrate_segment(
         if event_id != EVENT_NONE:
             e_new = event_value(event_id, model_id, t_new, y_new, p, env, c, work)
             fired = crossed(e_old, e_new, stop.direction)
+        # a criteria event is also tested inside a long step (events.WATCH_INTERVAL)
+        n_inside = 0
+        if event_id == EVENT_CRITERIA:
+            n_inside = watch_points(h, stop.direction, c[criteria.ST_DWELL])
         last = t_new >= t_end  # (any grid point left then is past t_end by rounding)
-        if ground or fired or (i_grid < row_stop and (t_grid[i_grid] <= t_new or last)):
+        if (
+            ground or fired or n_inside > 0
+            or (i_grid < row_stop and (t_grid[i_grid] <= t_new or last))
+        ):  # fmt: skip
             if m_osc > 0:
                 lawson.dense_coefficients(y, y_new, k, g, h, r, osc, m_osc, phi)
             else:
                 rk45.dense_coefficients(y, y_new, k, h, r)
+        inside = False  # a crossing the interior points see first, in [t_a, t_b]
+        t_a, t_b, e_a, e_b = t, t_new, e_old, e_new
+        if n_inside > 0:
+            inside, t_a, t_b, e_a, e_b = crossing_inside(
+                event_id, model_id, t, h, e_old, stop.direction, n_inside, y, r, p, env, c,
+                ytmp, dcm, work,
+            )  # fmt: skip
+            if not inside and not fired and crossed(e_a, e_new, stop.direction):
+                inside, t_b, e_b = True, t_new, e_new  # between the last point and the end
         t_stop = t_new
         if ground:
             t_stop = locate(
-                EVENT_NONE, model_id, t, t_new, g_old, g_new, h, y, r, p, env, c, ytmp, dcm, 0,
-                work,
+                EVENT_NONE, model_id, t, t, t_new, g_old, g_new, h, y, r, p, env, c, ytmp, dcm,
+                0, work,
             )  # fmt: skip
-        if fired:
+        if fired or inside:
             side = stop.direction if event_id == EVENT_CRITERIA else 0
-            t_event = locate(
-                event_id, model_id, t, t_new, e_old, e_new, h, y, r, p, env, c, ytmp, dcm, side,
-                work,
-            )  # fmt: skip
+            t_event = math.inf
+            if fired:  # the step ends' crossing, located over the whole step
+                t_event = locate(
+                    event_id, model_id, t, t, t_new, e_old, e_new, h, y, r, p, env, c, ytmp,
+                    dcm, side, work,
+                )  # fmt: skip
+            if inside and t_event > t_b:  # a window the step ends miss, before it
+                t_event = locate(
+                    event_id, model_id, t, t_a, t_b, e_a, e_b, h, y, r, p, env, c, ytmp, dcm,
+                    side, work,
+                )  # fmt: skip
+            fired = True
             if ground and t_stop <= t_event:
                 fired = False  # the ground comes first
             else:

@@ -33,8 +33,10 @@ Detection (``release.detection``: one option for every command)
     output; the first time they all hold is located to ~1e-12 s (on the side where they
     hold), and they must then hold for the dwell without a break (a "criteria lost" event
     restarts the watch).  The result does not depend on the output grid.  The smallest
-    margin is tested at the step ends (as ``solve_ivp`` tests its events), so a window
-    that opens and closes inside one step is not seen (docs/mission.md).
+    margin is tested at the step ends (as ``solve_ivp`` tests its events) and, in a step
+    longer than ``integrate.events.WATCH_INTERVAL`` (10 ms), at interior points no more
+    than that apart: a window of holding that short or longer is seen whatever the step
+    (docs/mission.md).
     ``"sampled"``: the criteria are tested at the output rows (``integrator.output_dt``),
     as on a sampled record: the first row from which they have held at every row for the
     dwell (the paper's reading of a trajectory; a release computer sampling at the

@@ -167,8 +167,8 @@ class ReleaseCriteriaSpec(ScenarioTable):
         "-",
         "how the release and level-flight watches see their criteria: 'continuous' (on the "
         "integrator's dense output: the first time they hold, located to ~1e-12 s, then "
-        "held for the dwell; tested at the step ends, so a window inside one step is not "
-        "seen) or 'sampled' (at the output rows, integrator.output_dt apart, "
+        "held for the dwell; tested at the step ends and every 10 ms or less inside a "
+        "step) or 'sampled' (at the output rows, integrator.output_dt apart, "
         "as on a sampled record); docs/mission.md",
     )
     mechanism_delay: float = _f(
