@@ -3,7 +3,7 @@
 Under a discrete gust the release criteria can hold for a few tens of milliseconds and
 be lost again, long before the steady descent meets them.  The continuous watch tests
 its smallest margin at the step ends (as ``solve_ivp`` tests its events) and at
-interior points no more than ``WATCH_INTERVAL`` (10 ms) apart.  Without the interior
+interior points no more than ``release.watch_interval`` (10 ms) apart.  Without the interior
 points, on the two gusts below (the reference scenario, nominal values), the compiled
 RK45 at the default tolerance released at 4.09 s instead of 1.120 s, and DOP853 at
 1e-10 at 3.86 s instead of 1.708 s (measured 2026-12-18 with the code before the
@@ -17,8 +17,8 @@ import pytest
 
 from airdropsim.analysis.montecarlo.samples import simulate_samples
 from airdropsim.analysis.release import criteria_margins
-from airdropsim.integrate.events import WATCH_INTERVAL
 from airdropsim.integrate.simulate import simulate
+from airdropsim.models.criteria import WATCH_INTERVAL
 from airdropsim.scenario.load import reference_scenario
 
 GUSTS = {
@@ -62,3 +62,19 @@ def test_a_release_window_of_tens_of_milliseconds_releases_both_engines_there(na
     # default run under the canopy (~30 ms), which the step ends alone can miss
     held = _window(settings, t_window)
     assert WATCH_INTERVAL <= held < 0.025
+
+
+def test_the_scenarios_interval_reaches_both_watches_packed_criteria():
+    # release.watch_interval is the spacing the engines read from each packed set
+    # (criteria.ST_INTERVAL): the release criteria and the level-flight criteria
+    from types import SimpleNamespace
+
+    from airdropsim.integrate.plans import release_rows
+    from airdropsim.models import criteria
+
+    s = reference_scenario(["release.watch_interval=0.004"])
+    rows = release_rows(SimpleNamespace(scenarios=[s]), [0])
+    assert rows[0, criteria.ST_INTERVAL] == 0.004
+    assert reference_scenario().release.watch_interval == criteria.WATCH_INTERVAL
+    level = criteria.level_set(2.0, 5.0, 1.0, 1.0, s.release.watch_interval)
+    assert level[criteria.ST_INTERVAL] == 0.004

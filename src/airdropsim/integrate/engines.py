@@ -288,8 +288,9 @@ class ScipyEngine(Engine):
             status = STATUS_T_END
         if seg.event == EVENT_CRITERIA:  # tested inside the long steps too (events.py)
             inside = _crossing_inside_steps(
-                sol.sol, stop, seg.direction, criteria.dwell_of(c), t_stop, status == STATUS_EVENT
-            )
+                sol.sol, stop, seg.direction, criteria.dwell_of(c),
+                float(c[criteria.ST_INTERVAL]), t_stop, status == STATUS_EVENT,
+            )  # fmt: skip
             if inside is not None:
                 t_stop, y_stop, status = inside, np.asarray(sol.sol(inside)), STATUS_EVENT
             if status == STATUS_EVENT:
@@ -351,10 +352,10 @@ def _past_the_crossing(dense, t, y, direction, event, model_id, p, env, c):
     return t, y
 
 
-def _crossing_inside_steps(dense, value, direction, dwell, t_stop, solver_event):
+def _crossing_inside_steps(dense, value, direction, dwell, interval, t_stop, solver_event):
     """The first crossing of the criteria event ``value(t, y)`` in ``direction`` that the
-    solver's step ends miss, before ``t_stop`` (``dwell``: the criteria set's, s); None
-    when there is none.
+    solver's step ends miss, before ``t_stop`` (``dwell``, ``interval``: the criteria
+    set's, s); None when there is none.
 
     Tested at the interior points of each step of ``dense`` (an ``OdeSolution``) as the
     compiled engine tests them (``events.watch_points``; ``segment.integrate_segment``),
@@ -372,7 +373,7 @@ def _crossing_inside_steps(dense, value, direction, dwell, t_stop, solver_event)
         t0, t1 = float(ts[i]), float(ts[i + 1])
         if t0 >= t_stop:
             return None
-        n = watch_points(t1 - t0, direction, dwell)
+        n = watch_points(t1 - t0, direction, dwell, interval)
         if n == 0:
             continue
         times = [t0] + [t0 + (t1 - t0) * (j / (n + 1)) for j in range(1, n + 1)] + [t1]

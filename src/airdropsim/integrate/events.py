@@ -13,10 +13,11 @@ Crossings are checked at the step ends, as ``solve_ivp`` does, and located on th
 step's dense output by Brent's method to about 1e-12 s.  The ``solve_ivp`` reference
 engine evaluates the same compiled :func:`event_value`.
 
-A criteria event is also tested inside a step longer than :data:`WATCH_INTERVAL`, on its
-dense output at equally spaced points (:func:`watch_points`, both engines): a window in
-which the criteria hold (or are lost) that opens and closes between two step ends is
-then seen when it lasts :data:`WATCH_INTERVAL` or more.  Without it the watch depended
+A criteria event is also tested inside a step longer than its set's interval
+(``release.watch_interval``, default ``models.criteria.WATCH_INTERVAL``), on its dense
+output at equally spaced points (:func:`watch_points`, both engines): a window in which
+the criteria hold (or are lost) that opens and closes between two step ends is then
+seen when it lasts the interval or more.  Without it the watch depended
 on the step size: under a discrete gust a 10-ms window of holding was seen by DOP853
 at 1e-10 and not by RK45 at the default tolerance, whose release came 2.7 s later
 (docs/mission.md, "Event functions").
@@ -43,7 +44,6 @@ __all__ = [
     "EVENT_NONE",
     "crossed",
     "event_value",
-    "WATCH_INTERVAL",
     "crossing_inside",
     "locate",
     "watch_points",
@@ -61,25 +61,23 @@ EVENT_NAMES = {
 #: absolute tolerance of an event time, s (Brent adds 2 eps |t|)
 EVENT_XTOL = 1e-12
 EVENT_MAX_ITER = 200
-#: longest interval between two tests of a criteria event inside a step, s: a window of
-#: holding this long is always seen (a release computer's watch at 100 Hz)
-WATCH_INTERVAL = 0.01
 
 
 @numba.njit(cache=True, nogil=True)
-def watch_points(h, direction, dwell):
+def watch_points(h, direction, dwell, interval):
     """How many equally spaced interior points of a step of length ``h`` (s) a criteria
-    event is tested at: enough that no two tests are more than :data:`WATCH_INTERVAL`
-    apart (point ``j`` of ``n`` at ``t + h j/(n+1)``), none when ``h <= WATCH_INTERVAL``.
+    event is tested at: enough that no two tests are more than ``interval`` (s) apart
+    (point ``j`` of ``n`` at ``t + h j/(n+1)``), none when ``h <= interval`` or when
+    ``interval`` is 0 (the step ends only, as ``solve_ivp``).
 
     Also none for the start of a watch (``direction`` > 0) whose criteria must then hold
     for a ``dwell`` (s) of at least ``h``: a window that opens and closes inside the step
     is shorter than the dwell and could not have released (the loss of the criteria
     during a dwell, ``direction`` < 0, is always tested).
     """
-    if not (h > WATCH_INTERVAL) or (direction > 0 and dwell >= h):
+    if not (interval > 0.0 and h > interval) or (direction > 0 and dwell >= h):
         return 0
-    return int(np.ceil(h / WATCH_INTERVAL)) - 1
+    return int(np.ceil(h / interval)) - 1
 
 
 @numba.njit(cache=True, nogil=True)

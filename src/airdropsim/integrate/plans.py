@@ -81,6 +81,7 @@ def release_rows(run, idx) -> np.ndarray:
             r.descent_rate_max,
             r.velocity_frame == "air",
             r.dwell,
+            r.watch_interval,
         )
     return out
 
@@ -90,7 +91,13 @@ def _level_rows(run, idx) -> np.ndarray:
     for a, j in enumerate(idx):
         pu = run.scenarios[j].flight.pullup
         start = run.data["flight"][j]
-        out[a] = criteria.level_set(pu.level_gamma, pu.level_rate, start.t_engage, pu.level_dwell)
+        out[a] = criteria.level_set(
+            pu.level_gamma,
+            pu.level_rate,
+            start.t_engage,
+            pu.level_dwell,
+            run.scenarios[j].release.watch_interval,
+        )
     return out
 
 

@@ -297,10 +297,12 @@ def integrate_segment(
         if event_id != EVENT_NONE:
             e_new = event_value(event_id, model_id, t_new, y_new, p, env, c, work)
             fired = crossed(e_old, e_new, stop.direction)
-        # a criteria event is also tested inside a long step (events.WATCH_INTERVAL)
+        # a criteria event is also tested inside a long step (events.watch_points)
         n_inside = 0
         if event_id == EVENT_CRITERIA:
-            n_inside = watch_points(h, stop.direction, c[criteria.ST_DWELL])
+            n_inside = watch_points(
+                h, stop.direction, c[criteria.ST_DWELL], c[criteria.ST_INTERVAL]
+            )
         last = t_new >= t_end  # (any grid point left then is past t_end by rounding)
         if (
             ground or fired or n_inside > 0

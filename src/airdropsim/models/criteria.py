@@ -34,9 +34,9 @@ Detection (``release.detection``: one option for every command)
     hold), and they must then hold for the dwell without a break (a "criteria lost" event
     restarts the watch).  The result does not depend on the output grid.  The smallest
     margin is tested at the step ends (as ``solve_ivp`` tests its events) and, in a step
-    longer than ``integrate.events.WATCH_INTERVAL`` (10 ms), at interior points no more
-    than that apart: a window of holding that short or longer is seen whatever the step
-    (docs/mission.md).
+    longer than ``release.watch_interval`` (:data:`WATCH_INTERVAL`, 10 ms), at interior
+    points no more than that apart: a window of holding that long or longer is seen
+    whatever the step (docs/mission.md).
     ``"sampled"``: the criteria are tested at the output rows (``integrator.output_dt``),
     as on a sampled record: the first row from which they have held at every row for the
     dwell (the paper's reading of a trajectory; a release computer sampling at the
@@ -123,9 +123,15 @@ if W.WORK.blocks["signals"][1] < N_SIGNALS or W.WORK.blocks["margins"][1] < MAX_
 SET = Layout()
 ST_DWELL = SET.add("dwell")  # s
 ST_COUNT = SET.add("count")
+ST_INTERVAL = SET.add("interval")  # s: the continuous watch's test spacing inside a step
 ST_CRITERIA = SET.add("criteria", MAX_CRITERIA * CRITERION_SIZE)
 #: Width of a packed criteria set.
 PARAMS_SIZE = SET.size
+
+#: Default longest interval between two tests of a continuous watch inside a step, s
+#: (``release.watch_interval``; ``integrate.events.watch_points``): a window of holding
+#: this long is always seen, as by a release computer's watch at 100 Hz.
+WATCH_INTERVAL = 0.01
 
 #: Relative round-off allowed when a sampled dwell is tested (``dwell = 0.3`` on a
 #: 0.1 s grid takes three intervals, not four).
@@ -170,16 +176,20 @@ def pack_set(
     dwell: float = 0.0,
     *,
     air: bool = False,
+    interval: float = WATCH_INTERVAL,
 ) -> np.ndarray:
     """Pack a criteria set (:data:`SET`): each criterion with its bound and offset.
 
-    ``air``: the velocity signals relative to the air at the UAV (``vx`` -> ``vx_air``...).
+    ``air``: the velocity signals relative to the air at the UAV (``vx`` -> ``vx_air``...);
+    ``interval``: the continuous watch's longest spacing of tests inside a step, s (0: at
+    the step ends only).
     """
     if len(criteria) > MAX_CRITERIA:
         raise ValueError(f"a criteria set holds at most {MAX_CRITERIA} criteria")
     c = np.zeros(PARAMS_SIZE)
     c[ST_DWELL] = dwell
     c[ST_COUNT] = len(criteria)
+    c[ST_INTERVAL] = interval
     offsets = [0.0] * len(criteria) if offsets is None else offsets
     for k, (cr, bound, offset) in enumerate(zip(criteria, bounds, offsets, strict=True)):
         name = cr.signal
@@ -204,6 +214,7 @@ def release_set(
     descent_rate_max: float,
     air_frame: bool,
     dwell: float,
+    interval: float = WATCH_INTERVAL,
 ) -> np.ndarray:
     """The release criteria (:data:`RELEASE_CRITERIA`) packed with their thresholds."""
     bounds = (
@@ -214,12 +225,19 @@ def release_set(
         descent_rate_max,
     )
     offsets = (hanging_pitch, 0.0, 0.0, 0.0, 0.0)
-    return pack_set(RELEASE_CRITERIA, bounds, offsets, dwell, air=air_frame)
+    return pack_set(RELEASE_CRITERIA, bounds, offsets, dwell, air=air_frame, interval=interval)
 
 
-def level_set(level_gamma: float, level_rate: float, t_engage: float, dwell: float):
+def level_set(
+    level_gamma: float,
+    level_rate: float,
+    t_engage: float,
+    dwell: float,
+    interval: float = WATCH_INTERVAL,
+):
     """The level-flight criteria (:data:`LEVEL_CRITERIA`) with their thresholds."""
-    return pack_set(LEVEL_CRITERIA, (level_gamma, level_rate, t_engage), None, dwell)
+    bounds = (level_gamma, level_rate, t_engage)
+    return pack_set(LEVEL_CRITERIA, bounds, None, dwell, interval=interval)
 
 
 def dwell_of(c: np.ndarray) -> float:

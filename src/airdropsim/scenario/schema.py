@@ -167,9 +167,19 @@ class ReleaseCriteriaSpec(ScenarioTable):
         "-",
         "how the release and level-flight watches see their criteria: 'continuous' (on the "
         "integrator's dense output: the first time they hold, located to ~1e-12 s, then "
-        "held for the dwell; tested at the step ends and every 10 ms or less inside a "
-        "step) or 'sampled' (at the output rows, integrator.output_dt apart, "
+        "held for the dwell; tested at the step ends and every watch_interval or less "
+        "inside a step) or 'sampled' (at the output rows, integrator.output_dt apart, "
         "as on a sampled record); docs/mission.md",
+    )
+    watch_interval: float = _f(
+        0.01,
+        "s",
+        "longest time between two tests of a continuous watch's criteria inside an "
+        "integration step (release and level flight): a window of holding this long is "
+        "always seen; 0: at the step ends only, as solve_ivp's events (faster, and a "
+        "window inside one step is missed)",
+        ge=0,
+        le=1,
     )
     mechanism_delay: float = _f(
         0.2,
