@@ -156,6 +156,14 @@ def test_writing_imports_neither_xarray_nor_dask(tmp_path):
             TypeError,
             "variable 'z': dtype complex128",
         ),
+        (
+            DatasetSpec(
+                {"t": (("t",), np.arange(2.0), {})},
+                {"o": (("t",), np.array(["ok", None], dtype=object), {})},
+            ),
+            TypeError,
+            "variable 'o': objects other than strings",
+        ),
     ],
 )
 def test_a_spec_the_writer_cannot_store_is_refused_by_name(tmp_path, spec, error, words):

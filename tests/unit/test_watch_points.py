@@ -60,9 +60,14 @@ def _one_step_solution():
     return sol.sol
 
 
+#: a 22.6-ms window inside the step, its edges off the test points (every 0.01 s)
+OPENS, CLOSES = 0.4937, 0.5163
+
+
 def _window_value(t, y):
-    """Positive only on (0.49, 0.51): a 20-ms window inside the step."""
-    return 1e-4 - (float(y[0]) - 0.5) ** 2
+    """Positive only on (OPENS, CLOSES)."""
+    half, mid = 0.5 * (CLOSES - OPENS), 0.5 * (CLOSES + OPENS)
+    return half * half - (float(y[0]) - mid) ** 2
 
 
 def test_the_reference_engine_finds_a_window_inside_one_step():
@@ -70,7 +75,7 @@ def test_the_reference_engine_finds_a_window_inside_one_step():
 
     dense = _one_step_solution()
     t_up = _crossing_inside_steps(dense, _window_value, +1, 0.0, WATCH_INTERVAL, 1.0, False)
-    assert t_up == pytest.approx(0.49, abs=1e-12)
+    assert t_up == pytest.approx(OPENS, abs=1e-12)
     # the window's end, for a watch of the criteria being lost
     shifted = _crossing_inside_steps(
         dense, lambda t, y: -_window_value(t, y) + 2e-4, -1, 0.0, WATCH_INTERVAL, 1.0, False
@@ -79,22 +84,33 @@ def test_the_reference_engine_finds_a_window_inside_one_step():
     t_down = _crossing_inside_steps(
         dense, lambda t, y: -_window_value(t, y), -1, 0.0, WATCH_INTERVAL, 1.0, False
     )
-    assert t_down == pytest.approx(0.49, abs=1e-12)
+    assert t_down == pytest.approx(OPENS, abs=1e-12)
 
 
 def test_the_reference_engine_keeps_the_solvers_own_crossing_and_ignores_one_after_the_stop():
     from airdropsim.integrate.engines import _crossing_inside_steps
 
     dense = _one_step_solution()
-    # the solver located the same crossing (at 0.49 to its own tolerance, in the same
-    # part of the step, (0.48, 0.49]): its time is kept, not located again
+    # the first test point inside the window is 0.50: the part of the step (0.49, 0.50]
+    # holds the opening; a solver's own crossing there is the same one, kept as it is
+    t_solver = OPENS + 1e-13
     assert (
-        _crossing_inside_steps(dense, _window_value, +1, 0.0, WATCH_INTERVAL, 0.49 - 1e-13, True)
+        _crossing_inside_steps(dense, _window_value, +1, 0.0, WATCH_INTERVAL, t_solver, True)
         is None
     )
-    # a crossing of its own later than the window: the window comes first
-    assert _crossing_inside_steps(
-        dense, _window_value, +1, 0.0, WATCH_INTERVAL, 0.8, True
-    ) == pytest.approx(0.49)
+    # the same stop time without a crossing of the solver's (a failure, the end): located
+    t_found = _crossing_inside_steps(dense, _window_value, +1, 0.0, WATCH_INTERVAL, t_solver, False)
+    assert t_found == pytest.approx(OPENS, abs=1e-12)
+    # a crossing of the solver's later than the window's part: the window comes first
+    t_later = _crossing_inside_steps(dense, _window_value, +1, 0.0, WATCH_INTERVAL, 0.8, True)
+    assert t_later == pytest.approx(OPENS, abs=1e-12)
     # the run ended before the window opens
     assert _crossing_inside_steps(dense, _window_value, +1, 0.0, WATCH_INTERVAL, 0.3, False) is None
+
+
+def test_a_watch_interval_finer_than_the_floor_is_refused_by_name():
+    from airdropsim.scenario.load import reference_scenario
+
+    with pytest.raises(Exception, match=r"release\.watch_interval.*0 \(the step ends only\)"):
+        reference_scenario(["release.watch_interval=1e-9"])
+    assert reference_scenario(["release.watch_interval=0"]).release.watch_interval == 0.0

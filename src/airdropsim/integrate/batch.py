@@ -300,9 +300,9 @@ def integrate_batch(
         With an :class:`EnvironmentBatch`: the row of it each sample flies in (default:
         row ``j`` for sample ``j``).
     knots
-        End every step on the next sample of the turbulence table (default): needed
-        where the model reads the air's acceleration, which has a kink there
-        (``segment.StopRule``).
+        End every step on the next knot of the wind (a turbulence-table sample, the
+        discrete gust's start or end; default): needed where the model reads the air's
+        acceleration, which has a kink there (``segment.StopRule``).
     """
     spec = MODELS.get(model_name) or get_model(model_name)
     state_size, n_params = spec.state_size, spec.n_params

@@ -147,8 +147,9 @@ class CompiledEngine(Engine):
             criteria_rows=seg.criteria,
             monitor=seg.monitor,
             env_rows=seg.env_rows,
-            # steps end on the turbulence samples only where the model reads the
-            # air's acceleration, which has a kink there (ModelSpec.reads_air_acceleration)
+            # steps end on the wind's knots (the turbulence samples, the discrete gust's
+            # start and end) only where the model reads the air's acceleration, which
+            # has a kink there (ModelSpec.reads_air_acceleration)
             knots=seg.model.reads_air_acceleration is not None
             and seg.model.reads_air_acceleration(seg.p),
         )
@@ -276,8 +277,22 @@ class ScipyEngine(Engine):
         sol_y = np.asarray(sol.y, dtype=float).reshape(len(y0), len(sol_t)).T
         if sol.status == -1:
             t_at = float(sol_t[-1]) if len(sol_t) else t0
-            msg = f"integration failed: {sol.message}"
-            return STATUS_FAILED, t_at, y0, k, (sol_t, sol_y), msg, _no_monitors()
+            window = (
+                _crossing_inside_steps(
+                    sol.sol,
+                    stop,
+                    seg.direction,
+                    criteria.dwell_of(c),
+                    float(c[criteria.ST_INTERVAL]),
+                    t_at,
+                    False,
+                )  # fmt: skip
+                if seg.event == EVENT_CRITERIA and sol.sol is not None and len(sol_t) > 1
+                else None
+            )
+            if window is None:  # (else the watch fired before the failure: below)
+                msg = f"integration failed: {sol.message}"
+                return STATUS_FAILED, t_at, y0, k, (sol_t, sol_y), msg, _no_monitors()
         fired = [(float(sol.t_events[i][0]), i) for i in range(len(funcs)) if len(sol.t_events[i])]
         if sol.status == 1 and fired:
             t_stop, i = min(fired)
@@ -357,11 +372,15 @@ def _crossing_inside_steps(dense, value, direction, dwell, interval, t_stop, sol
     solver's step ends miss, before ``t_stop`` (``dwell``, ``interval``: the criteria
     set's, s); None when there is none.
 
-    Tested at the interior points of each step of ``dense`` (an ``OdeSolution``) as the
-    compiled engine tests them (``events.watch_points``; ``segment.integrate_segment``),
-    located by Brent's method with ``solve_ivp``'s own tolerance.  ``solver_event``: the
-    solver's own crossing of the event at ``t_stop``, kept when it is in the same part of
-    a step (so that a run with no window missed keeps its bits).
+    Tested at the interior points of each step of ``dense`` (an ``OdeSolution``) by the
+    compiled engine's rule (``events.watch_points``; ``segment.integrate_segment``), on
+    ``solve_ivp``'s own steps, located by Brent's method with ``solve_ivp``'s own
+    tolerance; the last segment of a solution stopped by an event ends at the event, so
+    its points differ from the whole step's (a window of at least the interval is seen
+    either way).  ``solver_event``: the solver's own crossing of the event at
+    ``t_stop``, kept when it is in the same part of a step (so that a run with no window
+    missed keeps its bits).  A run whose evaluation budget ran out has no solution to
+    scan: a window before that is not looked for.
     """
     from scipy.optimize import brentq
 

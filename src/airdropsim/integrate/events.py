@@ -43,8 +43,8 @@ __all__ = [
     "EVENT_NAMES",
     "EVENT_NONE",
     "crossed",
-    "event_value",
     "crossing_inside",
+    "event_value",
     "locate",
     "watch_points",
 ]
@@ -133,7 +133,13 @@ def crossing_inside(
 @numba.njit(cache=True, nogil=True)
 def _value_at(event_id, model_id, t, t_step, h, y, r, p, env, c, ybuf, dcm, work):
     """UAV height (``event_id`` 0) or stop-event value on the dense output of the step
-    from ``t_step``."""
+    from ``t_step``.
+
+    The plain RK45 interpolant (``rk45.dense_eval``), also on a step whose oscillator
+    rows are propagated exactly (``integrate/lawson.py``): those rows are then wrong in
+    ``ybuf``, which no event reads (the height, the lines' margin and the criteria read
+    the UAV's motion and the pack; the oscillators are the canopy's modes).
+    """
     dense_eval(y, r, (t - t_step) / h, ybuf)
     if event_id == EVENT_NONE:
         return dispatch.uav_height(model_id, ybuf, p, dcm)

@@ -105,9 +105,10 @@ class StopRule(NamedTuple):
     (+1 up, -1 down, 0 both); ``watch``: test the sample's criteria set at the output
     rows; ``monitor``: follow the flight envelope; ``gravity_index``: where the model's
     parameter vector holds g (for the load factor); ``knots``: end every step on the next
-    sample of the turbulence table, where the air's acceleration (which the canopy's
-    apparent-mass reaction reads) has a kink (False: the model reads the air's velocity
-    only, smooth across the samples).
+    knot of the wind's time history (a turbulence-table sample, the discrete gust's start
+    or end: ``physics.environment.next_wind_knot``), where the air's acceleration (which
+    the canopy's apparent-mass reaction reads) has a kink (False: the model reads the
+    air's velocity only, smooth across them).
     """
 
     event_id: int
@@ -245,7 +246,8 @@ def integrate_segment(
 
         # --- one accepted step (after any number of rejections) --------------------
         # a step ends at the next piece of the wind's time history (the turbulence
-        # samples), so that it integrates a smooth right-hand side, where the model reads
+        # samples, the gust's start and end), so that it integrates a smooth right-hand
+        # side, where the model reads
         # the air's acceleration (``stop.knots``); the step-size proposal is kept across
         # such a shortened step
         t_knot = next_wind_knot(env, t, min_step) if stop.knots else math.inf

@@ -121,7 +121,8 @@ class ModelSpec:
         ``(p) -> bool``: whether the right-hand side reads the air's acceleration with
         any of the parameter vectors ``p`` ((w,) or (n, w)): the canopy's apparent-mass
         reaction, ``+m_a Dw/Dt``.  That acceleration has a kink at every sample of the
-        turbulence table, so the compiled engine ends its steps there
+        turbulence table and at the discrete gust's start and end, so the compiled
+        engine ends its steps there
         (``segment.StopRule.knots``); None: the model reads the air's velocity only,
         which is smooth (C1) across them.
     """

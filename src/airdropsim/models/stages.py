@@ -189,13 +189,14 @@ TRIGGER_CRITERIA = {
 
 
 def trigger_set(scenario: Scenario, k: int) -> np.ndarray | None:
-    """Stage ``k``'s trigger as a packed one-criterion set (no dwell), or None for a
-    timed trigger (``time``, ``disreef``: :func:`trigger_time`)."""
+    """Stage ``k``'s trigger as a packed one-criterion set (no dwell; watched inside the
+    steps every ``release.watch_interval`` as the other continuous watches), or None for
+    a timed trigger (``time``, ``disreef``: :func:`trigger_time`)."""
     st = scenario.parachute.stages[k]
     crit = TRIGGER_CRITERIA.get(st.trigger)
     if crit is None:
         return None
-    return criteria.pack_set((crit,), (st.trigger_value,))
+    return criteria.pack_set((crit,), (st.trigger_value,), interval=scenario.release.watch_interval)
 
 
 def trigger_time(scenario: Scenario, k: int, t_line_stretch: float, t_before: float) -> float:

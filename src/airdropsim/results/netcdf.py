@@ -74,6 +74,8 @@ def _encoded(name: str, values: Any) -> tuple[np.ndarray, Any, dict[str, Any]]:
     if kind in "USO":
         import h5py
 
+        if kind == "O" and not all(isinstance(v, str) for v in a.ravel()):
+            raise TypeError(f"netCDF variable {name!r}: objects other than strings are not written")
         text = np.array([str(v) for v in a.ravel()], dtype=object).reshape(a.shape)
         return text.astype(h5py.string_dtype("utf-8")), None, {}
     raise TypeError(f"netCDF variable {name!r}: dtype {a.dtype} is not written")
@@ -95,7 +97,8 @@ def write_dataset(path: str | Path, spec: DatasetSpec) -> Path:
         A coordinate that is not 1-D along its own dimension, or a variable on a
         dimension with no coordinate, or whose shape disagrees with the coordinates.
     TypeError
-        A dtype other than float, integer, boolean or string.
+        A dtype other than float, integer, boolean or string (an object array must hold
+        strings only).
     """
     import h5netcdf
 

@@ -141,6 +141,10 @@ class StabilizationSpec(ScenarioTable):
     steady_window: float = _f(3.0, "s", "window for the steady descent rate", gt=0, le=100)
 
 
+#: Finest ``release.watch_interval`` accepted (other than 0), s: 100 tests a millisecond.
+WATCH_INTERVAL_MIN = 1e-4
+
+
 class ReleaseCriteriaSpec(ScenarioTable):
     """Release (jettison) criteria; paper defaults."""
 
@@ -175,9 +179,10 @@ class ReleaseCriteriaSpec(ScenarioTable):
         0.01,
         "s",
         "longest time between two tests of a continuous watch's criteria inside an "
-        "integration step (release and level flight): a window of holding this long is "
-        "always seen; 0: at the step ends only, as solve_ivp's events (faster, and a "
-        "window inside one step is missed)",
+        "integration step (release, level flight, a canopy stage's trigger on the "
+        "state): a window of holding this long is always seen; 0: at the step ends "
+        "only, as solve_ivp's events (faster, and a window inside one step is missed); "
+        "otherwise at least 1e-4 s",
         ge=0,
         le=1,
     )
@@ -191,6 +196,16 @@ class ReleaseCriteriaSpec(ScenarioTable):
         ge=0,
         le=10,
     )
+
+    @field_validator("watch_interval")
+    @classmethod
+    def _interval_usable(cls, v: float) -> float:
+        if 0.0 < v < WATCH_INTERVAL_MIN:
+            raise ValueError(
+                f"must be 0 (the step ends only) or at least {WATCH_INTERVAL_MIN:g} s "
+                "(a finer watch tests a step at too many points)"
+            )
+        return v
 
     @model_validator(mode="after")
     def _window(self) -> ReleaseCriteriaSpec:
