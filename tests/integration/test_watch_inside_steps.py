@@ -78,3 +78,36 @@ def test_the_scenarios_interval_reaches_both_watches_packed_criteria():
     assert reference_scenario().release.watch_interval == criteria.WATCH_INTERVAL
     level = criteria.level_set(2.0, 5.0, 1.0, 1.0, s.release.watch_interval)
     assert level[criteria.ST_INTERVAL] == 0.004
+
+
+#: five gusts in the canopy phase (start s, duration s, amplitude m/s, direction)
+CROSS_CHECK_GUSTS = [
+    (0.7, 0.7, 12.0, "[0.6,0.8,0.0]"),
+    (1.2, 0.7, 7.0, "[1.0,0.0,0.0]"),
+    (1.2, 0.5, 9.0, "[0.8,0.6,0.0]"),
+    (2.5, 0.4, 6.0, "[1.0,0.0,0.0]"),
+    (3.0, 0.6, 5.0, "[0.0,1.0,0.0]"),
+]
+
+
+@pytest.mark.parametrize("dwell", [0.0, 0.05])
+@pytest.mark.parametrize("gust", CROSS_CHECK_GUSTS)
+def test_both_engines_release_at_the_same_time_under_a_gust_with_or_without_a_dwell(gust, dwell):
+    # the two engines step differently (the compiled RK45 and solve_ivp's); with the watch
+    # inside the steps they agree on every release here, early windows and dwells
+    # included (the whole grid of 5 gusts x 4 dwells also agreed with DOP853 at 1e-10
+    # within 1e-5 s, 2026-12-18); 1e-4 s: ten times the largest difference seen
+    start, duration, amplitude, direction = gust
+    scenario = reference_scenario(
+        [
+            f"wind.gust_amplitude={amplitude}",
+            f"wind.gust_start={start}",
+            f"wind.gust_duration={duration}",
+            f"wind.gust_direction={direction}",
+            f"release.dwell={dwell}",
+        ]
+    )
+    batch = simulate_samples([scenario], engine="batch")[0]
+    scipy = simulate_samples([scenario], engine="scipy")[0]
+    assert batch["status"] == scipy["status"] == "ok"
+    assert batch["release_t"] == pytest.approx(scipy["release_t"], abs=1e-4)
