@@ -1,6 +1,6 @@
 """The hand-offs' small rotation helpers against the library routines they replace.
 
-``physics.rotation.cross3`` and ``models.uav_state.dcm_to_quat`` stand in for
+``models.linalg.cross3`` and ``models.uav_state.dcm_to_quat`` stand in for
 ``np.cross`` and scipy's ``Rotation.from_matrix`` on the per-sample path (for speed):
 they must give the same numbers to the bit, or the golden outputs would move.
 """
@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from airdropsim.models.linalg import cross3
 from airdropsim.models.uav_state import dcm_to_quat
-from airdropsim.physics.rotation import cross3, quat_to_dcm
+from airdropsim.physics.rotation import quat_to_dcm
 
 
 def _scipy_quat(c):

@@ -221,7 +221,7 @@ def predict(
     )
     inconsistent = sum(not p.canopy_consistent for p in preds)
     followed = sum(p.stage_source == "stream" for p in preds)
-    if (inconsistent or followed) and s.wind.turbulence == "none":
+    if (inconsistent or followed) and predictor.calm_air:
         what = [f"found the canopy inconsistent at {inconsistent}"] if inconsistent else []
         if followed:
             what.append(f"flew a stage the stream measured at {followed}")  # of the updates

@@ -275,43 +275,31 @@ class ScipyEngine(Engine):
         k = int(sol.nfev)
         sol_t = np.asarray(sol.t, dtype=float)
         sol_y = np.asarray(sol.y, dtype=float).reshape(len(y0), len(sol_t)).T
-        if sol.status == -1:
-            t_at = float(sol_t[-1]) if len(sol_t) else t0
-            window = (
-                _crossing_inside_steps(
-                    sol.sol,
-                    stop,
-                    seg.direction,
-                    criteria.dwell_of(c),
-                    float(c[criteria.ST_INTERVAL]),
-                    t_at,
-                    False,
-                )  # fmt: skip
-                if seg.event == EVENT_CRITERIA and sol.sol is not None and len(sol_t) > 1
-                else None
-            )
-            if window is None:  # (else the watch fired before the failure: below)
-                msg = f"integration failed: {sol.message}"
-                return STATUS_FAILED, t_at, y0, k, (sol_t, sol_y), msg, _no_monitors()
         fired = [(float(sol.t_events[i][0]), i) for i in range(len(funcs)) if len(sol.t_events[i])]
         if sol.status == 1 and fired:
             t_stop, i = min(fired)
             y_stop = np.asarray(sol.y_events[i][0], dtype=float)
             status = STATUS_GROUND if i == 0 else STATUS_EVENT
-        else:  # the solver's own last step end, not an interpolation
+        elif len(sol_t):  # the solver's own last step end, not an interpolation
             t_stop, y_stop = float(sol_t[-1]), sol_y[-1].copy()
             status = STATUS_T_END
-        if seg.event == EVENT_CRITERIA:  # tested inside the long steps too (events.py)
+        else:
+            t_stop, y_stop, status = t0, y0, STATUS_T_END
+        inside = None  # a criteria window the solver's step ends missed (events.py)
+        if seg.event == EVENT_CRITERIA and sol.sol is not None and len(sol_t) > 1:
             inside = _crossing_inside_steps(
                 sol.sol, stop, seg.direction, criteria.dwell_of(c),
                 float(c[criteria.ST_INTERVAL]), t_stop, status == STATUS_EVENT,
             )  # fmt: skip
-            if inside is not None:
-                t_stop, y_stop, status = inside, np.asarray(sol.sol(inside)), STATUS_EVENT
-            if status == STATUS_EVENT:
-                t_stop, y_stop = _past_the_crossing(
-                    sol.sol, t_stop, y_stop, seg.direction, seg.event, model_id, p, env, c
-                )
+        if sol.status == -1 and inside is None:  # (a window before the failure: the watch's)
+            msg = f"integration failed: {sol.message}"
+            return STATUS_FAILED, t_stop, y0, k, (sol_t, sol_y), msg, _no_monitors()
+        if inside is not None:
+            t_stop, y_stop, status = inside, np.asarray(sol.sol(inside)), STATUS_EVENT
+        if status == STATUS_EVENT and seg.event == EVENT_CRITERIA:
+            t_stop, y_stop = _past_the_crossing(
+                sol.sol, t_stop, y_stop, seg.direction, seg.event, model_id, p, env, c
+            )
         # each row on its own (a row's bits must not depend on which others are asked)
         row_t = grid[grid <= t_stop]
         row_y = np.array([sol.sol(tk) for tk in row_t]).reshape(len(row_t), len(y0))

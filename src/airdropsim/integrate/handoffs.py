@@ -37,11 +37,12 @@ from airdropsim.models import flight as flight_model
 from airdropsim.models import layout as L
 from airdropsim.models.deployment import deployment_attitude, deployment_velocity
 from airdropsim.models.flight_params import initial_flight_state, pack_flight_params
+from airdropsim.models.linalg import cross3
 from airdropsim.models.registry import MODELS
 from airdropsim.models.stages import stage_inflation
 from airdropsim.models.uav_state import UavState
 from airdropsim.physics.environment import Environment, air_density, wind_velocity
-from airdropsim.physics.rotation import cross3, quat_from_pitch_yaw_roll
+from airdropsim.physics.rotation import quat_from_pitch_yaw_roll
 from airdropsim.scenario.inflated_state import InflatedState
 from airdropsim.scenario.schema import Scenario
 

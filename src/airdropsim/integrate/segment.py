@@ -247,9 +247,8 @@ def integrate_segment(
         # --- one accepted step (after any number of rejections) --------------------
         # a step ends at the next piece of the wind's time history (the turbulence
         # samples, the gust's start and end), so that it integrates a smooth right-hand
-        # side, where the model reads
-        # the air's acceleration (``stop.knots``); the step-size proposal is kept across
-        # such a shortened step
+        # side, where the model reads the air's acceleration (``stop.knots``); the
+        # step-size proposal is kept across such a shortened step
         t_knot = next_wind_knot(env, t, min_step) if stop.knots else math.inf
         # the model's damped linear oscillators, frozen over the step: propagated exactly
         m_osc = dispatch.oscillators(model_id, t, y, p, env, osc, work)

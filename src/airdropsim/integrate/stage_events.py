@@ -32,6 +32,7 @@ from airdropsim.integrate.plan import DESCENT, Duration, Phase, Trigger
 from airdropsim.integrate.segment import STATUS_EVENT, STATUS_GROUND, STATUS_T_END
 from airdropsim.models import criteria
 from airdropsim.models import layout as L
+from airdropsim.models.linalg import cross3
 from airdropsim.models.stages import (
     stage_count,
     stage_inflation,
@@ -43,7 +44,6 @@ from airdropsim.models.stages import (
 )
 from airdropsim.models.work import new_work
 from airdropsim.physics.environment import air_density, sample_environment, wind_velocity
-from airdropsim.physics.rotation import cross3
 from airdropsim.scenario.stages import MAX_STAGES, TRIGGER_UNITS
 
 __all__ = [

@@ -60,6 +60,7 @@ from airdropsim.models import dispatch
 from airdropsim.models import work as W
 from airdropsim.physics.environment import wind_velocity_into
 from airdropsim.physics.layout import Layout
+from airdropsim.scenario.schema import WATCH_INTERVAL  # the default, s
 
 __all__ = [
     "CRITERION",
@@ -127,11 +128,6 @@ ST_INTERVAL = SET.add("interval")  # s: the continuous watch's test spacing insi
 ST_CRITERIA = SET.add("criteria", MAX_CRITERIA * CRITERION_SIZE)
 #: Width of a packed criteria set.
 PARAMS_SIZE = SET.size
-
-#: Default longest interval between two tests of a continuous watch inside a step, s
-#: (``release.watch_interval``; ``integrate.events.watch_points``): a window of holding
-#: this long is always seen, as by a release computer's watch at 100 Hz.
-WATCH_INTERVAL = 0.01
 
 #: Relative round-off allowed when a sampled dwell is tested (``dwell = 0.3`` on a
 #: 0.1 s grid takes three intervals, not four).

@@ -16,7 +16,7 @@ from airdropsim.models import layout as L
 from airdropsim.models import work as W
 from airdropsim.models._generated.multibody_eom import dcm_uav_chute, mass_forcing, solve_mass
 from airdropsim.models.deployment import deployment_attitude, deployment_velocity
-from airdropsim.models.linalg import cross_into, mv_tuple
+from airdropsim.models.linalg import cross3, cross_into, mv_tuple
 from airdropsim.models.loads import (
     chute_apparent_inertia,
     chute_apparent_mass,
@@ -34,7 +34,6 @@ from airdropsim.physics.environment import (
 )
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
 from airdropsim.physics.rotation import (
-    cross3,
     quat_from_pitch_yaw_roll,
     quat_multiply,
     quat_rate,

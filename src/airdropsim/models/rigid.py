@@ -17,7 +17,7 @@ from airdropsim.models import layout as L
 from airdropsim.models import work as W
 from airdropsim.models._generated.rigid_eom import mass_forcing, solve_mass
 from airdropsim.models.deployment import deployment_attitude, deployment_velocity
-from airdropsim.models.linalg import cross_into, mtv_into, mv_into, mv_tuple
+from airdropsim.models.linalg import cross3, cross_into, mtv_into, mv_into, mv_tuple
 from airdropsim.models.loads import (
     chute_apparent_inertia,
     chute_apparent_mass,
@@ -32,7 +32,7 @@ from airdropsim.physics.environment import (
     wind_velocity_into,
 )
 from airdropsim.physics.inflation import apparent_mass_scale, inflation_factor
-from airdropsim.physics.rotation import cross3, quat_rate, quat_to_dcm
+from airdropsim.physics.rotation import quat_rate, quat_to_dcm
 from airdropsim.scenario.schema import Scenario
 
 

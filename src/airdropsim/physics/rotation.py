@@ -62,28 +62,6 @@ def quat_rate(e, w, out):
     out[3] = 0.5 * (-e[2] * w[0] + e[1] * w[1] + e[0] * w[2])
 
 
-def cross3(a, b):
-    """``np.cross(a, b)`` of two 3-vectors, in plain float arithmetic.
-
-    The same products and differences in the same order as numpy's (so the same
-    numbers to the bit) without ``np.cross``'s axis handling, which costs 25-40 µs a
-    call against 3 µs here: the hand-offs between models call it a few times a sample.
-
-    Parameters
-    ----------
-    a, b : sequence of 3 floats
-        The two vectors (any sequence; not batched).
-
-    Returns
-    -------
-    array (3,)
-        ``a x b``.
-    """
-    a0, a1, a2 = (float(v) for v in a)
-    b0, b1, b2 = (float(v) for v in b)
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
-
-
 def quat_from_axis_angle(axis, angle):
     """Quaternion of a rotation by ``angle`` (rad) about the unit ``axis``.
 

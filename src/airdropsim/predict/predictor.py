@@ -174,6 +174,9 @@ class Predictor:
         self.canopy_areas = np.array([drag_area(p) for p in nominal])
         self.canopy_names = [stage_name(scenario, k) for k in range(stage_count(scenario))]
         self._check_gust = float(max(dryden.get(k, 0.0) for k in ("sigma_u", "sigma_v", "sigma_w")))
+        #: the canopy check allows no gust: the scenario has no turbulence, and a vertical
+        #: gust reads as another canopy (``canopy_check.CALM_AIR_CAVEAT``)
+        self.calm_air = self._check_gust == 0.0
         self._check_params = nominal[0]  # the nominal mass and gravity
         self._check_env = environment(scenario, 1.0)  # the nominal air's density
         self._first_open: float | None = None  # the first stage fully open, s
@@ -296,7 +299,7 @@ class Predictor:
         stats = summarise(rows, censored, est.t, float(est.position[1]), self.floor, st)
         stats["recommendation"], stats["reason"] = advice(
             check, self.canopy_names, stats["recommendation"], stats["reason"],
-            calm=self._check_gust == 0.0,
+            calm=self.calm_air,
         )  # fmt: skip
         if followed:
             stats["reason"] = f"{followed}; {stats['reason']}"
@@ -346,8 +349,7 @@ class Predictor:
                     f"canopy: flying stage {self.canopy_names[k]!r}, which the stream "
                     f"measures (C_D S {check.measured:.3g} m^2 at t = "
                     f"{est.t + st.time_origin:.2f} s, {fits.sigma_flown:.2f} log sd), not "
-                    f"{before!r} flown before"
-                    + (f", {CALM_AIR_CAVEAT}" if self._check_gust == 0.0 else "")
+                    f"{before!r} flown before" + (f", {CALM_AIR_CAVEAT}" if self.calm_air else "")
                 )
                 check = self.canopy_check(est, wind)
         self._checked = (est.t, wind, check)

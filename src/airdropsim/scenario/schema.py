@@ -141,6 +141,9 @@ class StabilizationSpec(ScenarioTable):
     steady_window: float = _f(3.0, "s", "window for the steady descent rate", gt=0, le=100)
 
 
+#: Default ``release.watch_interval``, s: a window of holding this long is always seen,
+#: as by a release computer's watch at 100 Hz (``integrate.events.watch_points``).
+WATCH_INTERVAL = 0.01
 #: Finest ``release.watch_interval`` accepted (other than 0), s: 100 tests a millisecond.
 WATCH_INTERVAL_MIN = 1e-4
 
@@ -176,7 +179,7 @@ class ReleaseCriteriaSpec(ScenarioTable):
         "as on a sampled record); docs/mission.md",
     )
     watch_interval: float = _f(
-        0.01,
+        WATCH_INTERVAL,
         "s",
         "longest time between two tests of a continuous watch's criteria inside an "
         "integration step (release, level flight, a canopy stage's trigger on the "
