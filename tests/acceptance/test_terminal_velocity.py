@@ -1,4 +1,4 @@
-"""Steady descent equals the analytic terminal velocity (docs/model.md, "Verification").
+"""Steady descent equals the analytic terminal velocity (docs/verification.md).
 
 Where drag balances weight, ``v_t = sqrt(2 m g / (rho C_D S))``.  What is compared:
 

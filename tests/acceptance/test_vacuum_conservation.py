@@ -1,4 +1,4 @@
-"""Vacuum verification (docs/model.md, "Verification"): energy and the mass-centre parabola.
+"""Vacuum verification (docs/verification.md): energy and the mass-centre parabola.
 
 With the aerodynamics off and a frictionless swivel, the only external force is
 uniform gravity and every internal force is a workless joint reaction, so

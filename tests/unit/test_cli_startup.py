@@ -9,6 +9,7 @@ printed by ``benchmarks/startup.py``.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -24,8 +25,9 @@ HEAVY = (
     "pandas",
     "numba",
     "numpy",
-    "airdropsim.models.system",
-    "airdropsim.integrate.solve",
+    "airdropsim.models.registry",
+    "airdropsim.integrate.batch",
+    "airdropsim.integrate.simulate",
     "airdropsim.analysis.montecarlo",
     "airdropsim.report.plots",
 )
@@ -49,6 +51,11 @@ def _probe(*args: str) -> dict:
     )
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_every_heavy_module_named_exists():
+    # a renamed module would leave its entry unable to fail
+    assert [m for m in HEAVY if importlib.util.find_spec(m) is None] == []
 
 
 def test_importing_the_cli_imports_no_heavy_module():

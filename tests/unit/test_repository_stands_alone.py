@@ -41,3 +41,55 @@ def test_no_file_points_outside_the_repository():
         if OUTSIDE.search(line)
     ]
     assert not hits, "files point outside the repository:\n" + "\n".join(hits[:20])
+
+
+#: A page of docs/ as the code and the pages cite it (the page name, ".md" included).
+DOC_PATH = re.compile(r"docs/([A-Za-z0-9_\-]+\.md)")
+#: A relative markdown link ``[text](target)``: a page, an anchor or both.
+LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+def _anchors(markdown: str) -> set[str]:
+    """GitHub's anchors of a page's headings: lower case, punctuation dropped, spaces '-'."""
+    out = set()
+    for line in markdown.splitlines():
+        m = re.match(r"^#{1,6} (.*)$", line)
+        if m:
+            slug = re.sub(r"[^\w\- ]", "", m.group(1).strip().lower()).replace(" ", "-")
+            out.add(slug)
+    return out
+
+
+def test_every_cited_doc_page_exists():
+    missing = sorted(
+        f"{name}: docs/{page}"
+        for name, text in _tracked_text_files()
+        for page in DOC_PATH.findall(text)
+        if not (ROOT / "docs" / page).is_file()
+    )
+    assert not missing, "cited pages that are not in docs/:\n" + "\n".join(missing)
+
+
+def test_the_docs_relative_links_and_anchors_resolve():
+    broken = []
+    for page in sorted((ROOT / "docs").rglob("*.md")) + [ROOT / "README.md"]:
+        for target in LINK.findall(page.read_text()):
+            if re.match(r"[a-z]+:", target):
+                continue  # an address, not a file
+            file, _, anchor = target.partition("#")
+            dest = (page.parent / file).resolve() if file else page
+            if not dest.exists():
+                broken.append(f"{page.relative_to(ROOT)}: {target} (no such file)")
+            elif anchor and dest.suffix == ".md" and anchor not in _anchors(dest.read_text()):
+                broken.append(f"{page.relative_to(ROOT)}: {target} (no such heading)")
+    assert not broken, "broken links:\n" + "\n".join(broken)
+
+
+def test_no_source_file_or_doc_page_is_over_600_lines():
+    long = [
+        f"{name}: {text.count(chr(10))} lines"
+        for name, text in _tracked_text_files()
+        if (name.startswith("src/") and name.endswith(".py")) or name.endswith(".md")
+        if text.count("\n") > 600
+    ]
+    assert not long, "files over 600 lines:\n" + "\n".join(long)

@@ -2,7 +2,7 @@
 
 The computed air release point (``analysis/carp.py``) is solved in the nominal forecast
 (:func:`nominal_forecast`: the scenario without its ``[wind.uncertainty]``).  The
-forecast is not the weather: with ``[wind.uncertainty]`` (docs/mission.md §3b) each of
+forecast is not the weather: with ``[wind.uncertainty]`` (docs/weather.md §3b) each of
 ``n`` missions from the same ejection point flies its own perturbed profile (its own
 seed, drawn from ``numpy.random.default_rng(seed)``), and the spread of their end
 points is the CARP's uncertainty: the sample mean and covariance in the target frame and

@@ -117,7 +117,7 @@ def simulate(
 
     With --mission, simulate the whole airdrop phase by phase (mission.png); with
     inflation.external_state set, the descent starts from that state.  With --telemetry
-    DIR, also write the flight controller's log of the flight (docs/prediction.md).
+    DIR, also write the flight controller's log of the flight (docs/telemetry.md).
     """
     s = scenario_from(scenario, set_)
     if engine not in ENGINE_CHOICES:

@@ -55,7 +55,7 @@ TelemetryNoiseOpt = Annotated[
     bool,
     typer.Option(
         "--telemetry-noise/--no-telemetry-noise",
-        help="add the documented GNSS and IMU noise (docs/prediction.md) or write the truth",
+        help="add the documented GNSS and IMU noise (docs/telemetry.md) or write the truth",
     ),
 ]
 

@@ -39,7 +39,7 @@ measured against and shrank the sigma it was judged with: on 50 truth flights in
 moderate turbulence, 38 updates of 3 nominal flights were found inconsistent that way;
 judged at ``V_k`` alone, an updraft did the same from the other side (14 updates of one
 flight), and a canopy that collapsed (a small force, so a small ``V_k`` and a large
-sigma) could pass (2026-12-18, docs/prediction.md).
+sigma) could pass (2026-12-18, docs/canopy_check.md).
 
 *The limit for a collapse.*  A canopy that collapsed leaves a small force, so every
 stage's ``V_k`` is small, and the distance of a stage tends to ``V / sigma_V`` as the
@@ -237,7 +237,7 @@ def judge(
 #: another canopy look alike (module docstring).  Replayed with the calm reference
 #: scenario, 12 truth flights in moderate turbulence had 107 of 334 checked estimates
 #: inconsistent, against 6 with the flights' own turbulence (2026-12-18,
-#: docs/prediction.md).
+#: docs/canopy_check.md).
 CALM_AIR_CAVEAT = (
     "judged in calm air (the scenario has no turbulence, and a vertical gust reads as "
     "another canopy: set wind.turbulence if the flight is in turbulence)"

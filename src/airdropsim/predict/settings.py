@@ -66,7 +66,7 @@ class PredictorSettings:
         With a settled wind estimate, condition each sample's gust of now on it (the
         gust persists: ``predict/gust.py``); False (the default): each sample keeps its
         own draw.  Off because in short descents the window is not settled in time and
-        its lagging mean made the predictions worse (docs/prediction.md, error budget).
+        its lagging mean made the predictions worse (docs/prediction_limit.md, the error budget).
     assimilate : bool
         Fly the sample pool along the stream as an ensemble and estimate the canopy's
         state and the air from the history through the model (``predict/assimilate.py``;
@@ -87,7 +87,7 @@ class PredictorSettings:
     position_sigma, velocity_sigma, attitude_sigma, rate_sigma : tuple of float
         1-sigma used when an estimate does not state its own (ground axes; m, m/s, rad
         about the ground axes, rad/s about the body axes): the stated figures of the
-        telemetry noise model (docs/prediction.md, The noise model).
+        telemetry noise model (docs/telemetry.md, The noise model).
     time_origin : float
         The scenario's t = 0 (the ``[deployment]`` state, or the ejection of a mission)
         on the stream's clock, s.  The predictor works on the scenario's clock, ``t -

@@ -3,7 +3,7 @@
 The estimate gives the UAV's position, velocity, attitude and body rates with their
 1-sigma uncertainties.  Sample ``k`` draws its own measurement errors (independent
 normal per axis; the attitude error a small rotation about the ground axes applied on
-the left, as the noise model makes it, docs/prediction.md) and its wind: the settled
+the left, as the noise model makes it, docs/telemetry.md) and its wind: the settled
 wind estimate from the history (mean and covariance, ``telemetry.wind_estimate``)
 updates the sample's prior steady wind (the scenario's wind with its dispersion) as a
 measurement whose error adds the turbulence's gust variance, which a window mean does

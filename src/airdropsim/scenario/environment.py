@@ -40,7 +40,7 @@ class WindUncertainty(ScenarioTable):
         0.0,
         "m/s",
         "standard deviation of the speed error at every height (0: none; about 1-2 m/s for "
-        "a day-ahead forecast in the boundary layer, an estimate, docs/mission.md)",
+        "a day-ahead forecast in the boundary layer, an estimate, docs/weather.md)",
         ge=0,
         le=30,
     )
@@ -78,7 +78,7 @@ class Wind(ScenarioTable):
     from_heading is meteorological (where the wind comes from, clockwise from track +x
     seen from above; 180 is a tailwind).  With shear, speed applies at reference_height.
     Turbulence: MIL-F-8785C Dryden, seeded (turbulence_seed), frozen at one height and
-    airspeed (physics/wind.py; docs/mission.md).  A profile file (profile) replaces the
+    airspeed (physics/wind.py; docs/weather.md).  A profile file (profile) replaces the
     steady wind and its shear (speed, from_heading, shear): north-referenced, turned into
     the ground frame by deployment.track_heading; turbulence and the gust add to it.
     """

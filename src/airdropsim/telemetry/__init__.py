@@ -1,4 +1,4 @@
-"""airdropsim.telemetry: the estimates a flight controller reports (docs/prediction.md).
+"""airdropsim.telemetry: the estimates a flight controller reports (docs/telemetry.md).
 
 Readers and writers of the estimates (CSV, MAVLink tlog and live UDP, PX4 ULog), the
 frames and noise of simulated telemetry, and the wind and canopy estimated from the

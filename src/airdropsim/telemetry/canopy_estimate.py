@@ -31,7 +31,7 @@ from airdropsim.physics.rotation import quat_to_dcm_many
 __all__ = ["RISER_ANGLE_SIGMA", "CanopyEstimate", "canopy_along_riser"]
 
 #: Allowance for the angle between the UAV's tail axis and the riser, rad (3 deg: the
-#: model's riser_angle while the system still swings after opening, docs/prediction.md).
+#: model's riser_angle while the system still swings after opening, docs/telemetry.md).
 RISER_ANGLE_SIGMA = math.radians(3.0)
 
 

@@ -6,7 +6,7 @@ brackets, ``# column: quantity = file_column [unit]`` and ``# units: name=unit``
 directives to map other files, ``# track: DEG`` and ``# origin: latitude=..,
 longitude=.., altitude=..`` for the frame.  ``write_estimates_csv`` writes::
 
-    # airdropsim telemetry estimates (docs/prediction.md, Telemetry)
+    # airdropsim telemetry estimates (docs/telemetry.md)
     # track: 0
     t [s],x [m],y [m],z [m],vx [m/s],vy [m/s],vz [m/s],qw [-],qx [-],qy [-],qz [-],
     wx_body [deg/s],wy_body [deg/s],wz_body [deg/s],sigma_x [m],...
@@ -122,7 +122,7 @@ def write_estimates_csv(
         names += [f"{c} [{unit}]" for c in cols]
         data.append(values / to_si)
     table = np.hstack(data)
-    lines = ["# airdropsim telemetry estimates (docs/prediction.md, Telemetry)"]
+    lines = ["# airdropsim telemetry estimates (docs/telemetry.md)"]
     if comment:
         lines.append(f"# {comment}")
     lines.append(

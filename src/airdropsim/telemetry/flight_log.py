@@ -121,7 +121,7 @@ def write_telemetry(
     out.mkdir(parents=True, exist_ok=True)
     comment = (
         f"simulated flight: estimates at {telemetry.rate:g} Hz, noise seed "
-        f"{telemetry.realisation.seed} (docs/prediction.md, Telemetry; telemetry.json)"
+        f"{telemetry.realisation.seed} (docs/telemetry.md; telemetry.json)"
     )
     paths = {
         "csv": write_estimates_csv(out / "telemetry.csv", telemetry.estimates, frame, comment),

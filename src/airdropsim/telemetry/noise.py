@@ -1,6 +1,6 @@
 """The measurement-noise model of simulated telemetry: a u-blox class GNSS and a MEMS IMU.
 
-The errors added to the true states (docs/prediction.md, "Telemetry", gives the reasons
+The errors added to the true states (docs/telemetry.md, "The noise model", gives the reasons
 and sources of every magnitude):
 
 * **GNSS position**: a first-order Gauss-Markov process per ground axis, stationary

@@ -7,7 +7,7 @@ ground velocity is the wind plus a swing of zero mean::
     v_ground_h(t) = w_h + v_swing(t) + noise(t)
 
 This holds once the system has settled under the canopy (after the carrier's forward
-speed has decayed, a few seconds after line stretch: docs/prediction.md); it does not
+speed has decayed, a few seconds after line stretch: docs/telemetry.md); it does not
 hold for a gliding (trimmed flat circular) canopy, whose mean air-relative speed is the
 glide.  The estimate is the window mean of the horizontal ground velocity; its variance
 per axis is that of a mean of autocorrelated samples plus an allowance for the residual

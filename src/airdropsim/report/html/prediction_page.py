@@ -3,7 +3,7 @@
 Built from ``predictions.csv``: one row per prediction, a time column (``t``, or the
 first column; s) and any numeric columns predicted at that time.  A column's unit is
 given in brackets in its header (``end_x [m]``, the convention of the estimates CSV,
-docs/prediction.md) or as a ``_unit`` suffix known here; the page shows each column
+docs/telemetry.md) or as a ``_unit`` suffix known here; the page shows each column
 against time and its distance from its last value (the converged prediction).
 The columns of ``predict`` (``predict/prediction.py``) carry no brackets; their units are
 :data:`PREDICT_UNITS`.  Text columns (the recommendation and its reason, the wind's

@@ -2,5 +2,5 @@
 
 See :mod:`~airdropsim.scenario.profiles.load` (which reader, heights above ground),
 :mod:`~airdropsim.scenario.profiles.data` (the :class:`WindProfile` every reader returns)
-and :mod:`~airdropsim.scenario.profiles.uncertainty` (forecast errors); docs/mission.md.
+and :mod:`~airdropsim.scenario.profiles.uncertainty` (forecast errors); docs/weather.md.
 """

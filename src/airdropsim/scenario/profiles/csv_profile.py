@@ -1,7 +1,7 @@
 """Wind profiles from a plain CSV file with the ``#`` header of ``annotated_csv``.
 
 Columns (names matched without regard to case; units in the header cell, ``height [ft]``,
-or by directive, ``# units: speed=kn``; docs/mission.md)::
+or by directive, ``# units: speed=kn``; docs/weather.md)::
 
     # a profile over the drop zone, heights above ground
     height [m AGL], speed [kn], direction [deg], temperature [degC], pressure [hPa]
