@@ -52,8 +52,8 @@ import numba
 import numpy as np
 
 from airdropsim.models import work as W
-from airdropsim.models._generated.rigid_eom import mass_forcing
-from airdropsim.models.linalg import solve_lu_into
+from airdropsim.models._generated.rigid_eom import mass_forcing, solve_mass
+from airdropsim.models.linalg import mtv_into, mv_into
 from airdropsim.physics import control as C
 from airdropsim.physics import uav_flight as A
 from airdropsim.physics.environment import (
@@ -156,7 +156,7 @@ def _evaluate(t, y, p, env, dydt, diag, work):
     h = y[F_HEIGHT]
     rho = air_density(env, h)
     wind_velocity_into(env, t, h, wind_g)
-    np.dot(c_nb.T, wind_g, wind_b)  # BLAS, as ``c_nb.T @ wind_g`` (the same rounding)
+    mtv_into(c_nb, wind_g, wind_b)
     for k in range(3):
         v_rel[k] = v[k] - wind_b[k]
     tau = t - p[FP_T_RELEASE]
@@ -264,9 +264,9 @@ def _evaluate(t, y, p, env, dydt, diag, work):
     mm[4, 4] += d_i
     ff[3] += d_i * w[1] * w[2]
     ff[5] -= d_i * w[0] * w[1]
-    np.dot(c_nb, v, dydt[F_R : F_R + 3])  # BLAS, as ``c_nb @ v``
+    mv_into(c_nb, v, dydt[F_R : F_R + 3])
     quat_rate(y[F_Q : F_Q + 4], w, dydt[F_Q : F_Q + 4])
-    solve_lu_into(mm, ff, work[W.WK_FL_SOLVE : W.WK_FL_SOLVE + 39], dydt[F_V : F_V + 6])
+    solve_mass(mm, ff, dydt[F_V : F_V + 6])  # the rigid body's M, symmetric positive definite
 
     diag[D_AIRSPEED] = speed
     diag[D_ALPHA] = alpha

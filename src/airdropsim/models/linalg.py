@@ -13,7 +13,6 @@ import math
 
 import numba
 import numpy as np
-from numba.np.linalg import _LAPACK
 
 __all__ = [
     "cross3",
@@ -21,14 +20,8 @@ __all__ = [
     "mtv_into",
     "mv_into",
     "mv_tuple",
-    "solve_lu_into",
     "solve_spd_into",
 ]
-
-#: LAPACK's ``dgesv`` as numba's own ``np.linalg.solve`` calls it (numba's internal
-#: binding, ``numba.np.linalg._LAPACK``; the symbol numba's helper library exports).
-_XGESV = _LAPACK().numba_xgesv(numba.float64)
-_KIND_DOUBLE = ord("d")
 
 
 @numba.njit(cache=True, nogil=True)
@@ -125,32 +118,3 @@ def solve_spd_into(a, b, x):
         for k in range(i + 1, n):
             s -= a[k, i] * x[k]
         x[i] = s / a[i, i]
-
-
-@numba.njit(cache=True, nogil=True)
-def solve_lu_into(a, b, work, x):
-    """Solve ``a x = b`` (a general square ``a``) as ``np.linalg.solve`` does, into ``x``.
-
-    The same LAPACK ``dgesv`` call on the same column-major copy of ``a``, so the same
-    numbers to the bit, but on copies in ``work`` (at least ``n * n + (n + 1) // 2``
-    entries: the matrix and the 32-bit pivots) instead of new arrays.  Raises
-    ``LinAlgError`` as ``np.linalg.solve`` does for a non-finite or singular system.
-    """
-    n = b.shape[0]
-    for i in range(n):
-        for j in range(n):
-            if not np.isfinite(a[i, j]):
-                raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
-    for i in range(n):
-        if not np.isfinite(b[i]):
-            raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
-    a_f = work[: n * n].reshape((n, n))  # row-major a^T: a in column-major order
-    for i in range(n):
-        for j in range(n):
-            a_f[j, i] = a[i, j]
-    for i in range(n):
-        x[i] = b[i]
-    pivots = work[n * n : n * n + (n + 1) // 2].view(np.int32)
-    info = _XGESV(_KIND_DOUBLE, n, 1, a_f.ctypes, n, pivots.ctypes, x.ctypes, n)
-    if info > 0:
-        raise np.linalg.LinAlgError("Matrix is singular to machine precision.")

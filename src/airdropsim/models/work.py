@@ -55,7 +55,6 @@ WK_FL_VECTORS = WORK.add("fl_vectors", 36)  # 12 vectors of 3 (flight._evaluate 
 WK_FL_DIAG = WORK.add("fl_diagnostics", 16)  # the diagnostics (flight.N_DIAG)
 WK_FL_KERNEL = WORK.add("fl_kernel", 7 + 9 + 1)  # kernel parameters, loads, coordinate
 WK_FL_MASS = WORK.add("fl_mass_forcing", 42)  # mass matrix (6x6) and forcing (6)
-WK_FL_SOLVE = WORK.add("fl_solve", 36 + 3)  # LAPACK's copy of the matrix, its pivots
 
 # --- readouts of a state (acceleration, canopy point, riser force) --------------------
 WK_POINT_DCM = WORK.add("point_dcm", 9)
