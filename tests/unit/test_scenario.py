@@ -22,6 +22,18 @@ def test_example_toml_round_trips_to_the_reference():
     assert Scenario.model_validate(tomllib.loads(text)) == Scenario()
 
 
+def test_example_header_describes_the_scenario_it_prints():
+    # the header's figures are the scenario's own (it once said 5.6 kg for a 5.85 kg UAV)
+    head = example_toml().splitlines()[:4]
+    assert "5.85 kg" in head[1] and "1 m canopy" in head[1]
+    assert "6.01 kg" in head[3]  # 5.85 + 0.06 (bearing) + 0.10 (canopy)
+    overrides = ["uav.mass=7.2", "parachute.diameter=1.4", "deployment.altitude=800"]
+    other = reference_scenario(overrides)
+    head = example_toml(other).splitlines()[:4]
+    assert "7.2 kg" in head[1] and "1.4 m canopy" in head[1]
+    assert "800 m above ground" in head[2] and "7.36 kg" in head[3]
+
+
 def test_every_field_has_unit_and_description():
     def walk(model_cls, path):
         for name, field in model_cls.model_fields.items():

@@ -188,12 +188,17 @@ def _emit(model: BaseModel, table: str, lines: list[str]) -> None:
 def example_toml(scenario: Scenario | None = None) -> str:
     """The scenario as commented TOML: each key with its unit, meaning and source."""
     scenario = scenario or Scenario()
+    u, d = scenario.uav, scenario.deployment
+    system = u.mass + scenario.bearing.mass + scenario.parachute.mass
     lines = [
-        "# airdropsim reference scenario (docs/model.md; sources in each comment).",
-        "# A 5.6 kg tube-launched folding-wing UAV, 0.9 m x 0.12 m, under a 1.0 m canopy,",
-        "# ejected at 40 m/s along track and 10 m/s downward from 500 m above ground.",
-        "# System mass ~5.76 kg: the 1.2 m and 0.6 m canopies then descend at ~10 and",
-        "# ~20 m/s, the edges of the paper's release window (docs/model.md).",
+        "# airdropsim scenario (docs/model.md; sources in each comment).",
+        f"# A {u.mass:g} kg tube-launched folding-wing UAV, {u.length:g} m x {u.diameter:g} m,"
+        f" under a {scenario.parachute.diameter:g} m canopy,",
+        f"# ejected at {d.horizontal_speed:g} m/s along track and {d.descent_rate:g} m/s"
+        f" downward from {d.altitude:g} m above ground;",
+        f"# system mass (UAV, bearing, canopy) {system:g} kg.",
+        "# On the reference vehicle (6.01 kg) the 1.2 m and 0.6 m canopies descend at ~10",
+        "# and ~20 m/s, the edges of the paper's release window (docs/model.md, section 16).",
         "# Units in brackets; a file needs only the keys that differ from these.",
     ]
     _emit(scenario, "", lines)
