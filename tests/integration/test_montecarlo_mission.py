@@ -13,10 +13,11 @@ hand-offs and the same compiled event functions as the scipy reference engine.  
   release margin is a min() of criteria that the turbulence makes cross zero at a
   shallow slope: 1.2e-4 s seen (1e-15 s in calm air), so 1e-3 s and 2 cm at release
   and cut;
-* from the cut on ``run_mission`` also integrates the drifting canopy in the same
-  ``solve_ivp`` system (its output needs it), so the error norm and the steps differ:
-  the level-flight point agreed to 0.2 mm (calm) and 7.5 mm (moderate turbulence) at
-  rtol = atol = 1e-6, so 5 cm;
+* after the cut the two engines' level-flight points differ by the release difference
+  carried through the pull-up and by their own level-flight events: 0.2 mm (calm) and
+  7.5 mm (moderate turbulence) at rtol = atol = 1e-6, measured when the scipy engine
+  still carried the drifting canopy in the UAV's system (it is a segment of its own
+  now, ``integrate/mission.py``), so 5 cm;
 * the pull-up extremes come from the step ends (batch monitors) and from the output
   rows (``pullup_report``), two samplings of the same curves: the peak load factor
   agreed to 2e-4 relative, the largest angle of attack to 0.015 deg, the lowest height

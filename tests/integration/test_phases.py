@@ -1,4 +1,4 @@
-"""The mission state machine (``integrate/phases.py``) end to end on the reference vehicle.
+"""The mission plan (``integrate/plans.py``) end to end on the reference vehicle.
 
 * every phase appears, in order, and the UAV reaches level flight above the ground
   (the flight model ``models/flight.py`` after the cut);

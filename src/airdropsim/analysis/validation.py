@@ -129,7 +129,7 @@ def simulate_descent(scenario: Scenario, model: str) -> Trajectory:
     """The descent of ``model``; from ``inflation.external_state`` when the scenario names one.
 
     The hand-off reuses ``integrate.simulate.descent_from_inflated_state`` (the inflated
-    state of an external solver, read by ``scenario.mission.load_inflated_state``).
+    state of an external solver, read by ``scenario.inflated_state.load_inflated_state``).
     """
     infl = getattr(scenario, "inflation", None)
     if infl is not None and getattr(infl, "external_state", ""):
