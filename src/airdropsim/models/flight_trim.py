@@ -37,6 +37,7 @@ from airdropsim.models.flight import (
     _diagnostics_many,
     rhs,
 )
+from airdropsim.models.linalg import solve_pivoted_into
 from airdropsim.physics import control as C
 from airdropsim.physics import uav_flight as A
 from airdropsim.physics.environment import Environment, air_density, calm_environment
@@ -141,6 +142,71 @@ def _trim_residual(x, p, speed, height, env, out):
         out[k] = d[F_V + k]
 
 
+#: Newton's method on the trim (:func:`_newton_trim`): the step below which it stops
+#: (relative to 1 + the largest unknown), and its most iterations.
+TRIM_XTOL = 1e-12
+TRIM_MAX_ITER = 50
+
+
+@numba.njit(cache=True, nogil=True)
+def _newton_trim(x, p, speed, height, env, xtol, max_iter):
+    """Newton's method on :func:`_trim_residual` from ``x`` (updated in place).
+
+    The Jacobian by forward differences (step ``1e-7 (1 + |x_j|)``), the step by
+    :func:`~airdropsim.models.linalg.solve_pivoted_into`, halved while it does not lower
+    the largest residual (at most 30 times).  Stops when a step is below ``xtol`` (1 +
+    the largest ``|x|``), after ``max_iter`` iterations, or on a singular Jacobian.
+    Returns the largest ``|residual|`` left (NaN when the Jacobian was singular).
+
+    References
+    ----------
+    Dennis, J. E., Schnabel, R. B., *Numerical Methods for Unconstrained Optimization and
+    Nonlinear Equations*, SIAM, 1996, ch. 5-6 (Newton's method, finite-difference
+    Jacobians, backtracking).
+    """
+    n = 6
+    r = np.empty(n)
+    r_try = np.empty(n)
+    jac = np.empty((n, n))
+    step = np.empty(n)
+    x_try = np.empty(n)
+    _trim_residual(x, p, speed, height, env, r)
+    worst = np.max(np.abs(r))
+    for _ in range(max_iter):
+        for j in range(n):
+            h = 1e-7 * (1.0 + abs(x[j]))
+            for k in range(n):
+                x_try[k] = x[k]
+            x_try[j] += h
+            _trim_residual(x_try, p, speed, height, env, r_try)
+            for i in range(n):
+                jac[i, j] = (r_try[i] - r[i]) / h
+        for i in range(n):
+            r_try[i] = r[i]
+        solve_pivoted_into(jac, r_try, step)
+        if not np.all(np.isfinite(step)):
+            return math.nan
+        scale = 1.0
+        for _ in range(30):
+            for k in range(n):
+                x_try[k] = x[k] - scale * step[k]
+            _trim_residual(x_try, p, speed, height, env, r_try)
+            if np.max(np.abs(r_try)) < worst:
+                break
+            scale *= 0.5
+        moved = 0.0
+        size = 0.0
+        for k in range(n):
+            moved = max(moved, abs(x_try[k] - x[k]))
+            x[k] = x_try[k]
+            r[k] = r_try[k]
+            size = max(size, abs(x[k]))
+        worst = np.max(np.abs(r))
+        if moved <= xtol * (1.0 + size):
+            break
+    return worst
+
+
 def _trim_state(p, x, speed, height):
     y = np.empty(FLIGHT_STATE_SIZE)
     _fill_trim_state(p, np.asarray(x, dtype=np.float64), float(speed), float(height), y)
@@ -157,11 +223,10 @@ def trim_level_flight(
 
     Unknowns: pitch, yaw and roll of the output chart, the symmetric and differential
     deflections and the throttle; equations: the six body accelerations vanish with
-    zero body rates (the propeller torque needs a little aileron and bank).  The
-    residual is one compiled call (:func:`_trim_residual`).
+    zero body rates (the propeller torque needs a little aileron and bank).  Solved by
+    Newton's method in one compiled call (:func:`_newton_trim`) from the linear
+    lift and pitching-moment estimate.
     """
-    from scipy.optimize import root
-
     p = np.ascontiguousarray(p, dtype=np.float64)
     speed = float(speed)
     height = float(height)
@@ -175,14 +240,8 @@ def trim_level_flight(
     de0 = -(aero[A.A_CM0] + aero[A.A_CMA] * alpha0) / aero[A.A_CMDE]
     x0 = np.array([alpha0, 0.0, 0.0, de0, 0.0, 0.7])
 
-    def residual(x):
-        out = np.empty(6)
-        _trim_residual(x, p, speed, height, env, out)
-        return out
-
-    sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
-    x = sol.x
-    res = float(np.max(np.abs(residual(x))))
+    x = x0.copy()
+    res = float(_newton_trim(x, p, speed, height, env, TRIM_XTOL, TRIM_MAX_ITER))
     q = _open_loop(p, x[3], x[4], x[5])
     y = _trim_state(q, x, speed, height)
     diag = np.empty((1, N_DIAG))
@@ -203,7 +262,7 @@ def trim_level_flight(
         state=y,
         params=q,
         residual=res,
-        converged=bool(sol.success) and res < 1e-8 and 0.0 <= x[5] <= 1.0,
+        converged=bool(res < 1e-8 and 0.0 <= x[5] <= 1.0),
     )
 
 

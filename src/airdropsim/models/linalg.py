@@ -20,6 +20,7 @@ __all__ = [
     "mtv_into",
     "mv_into",
     "mv_tuple",
+    "solve_pivoted_into",
     "solve_spd_into",
 ]
 
@@ -117,4 +118,47 @@ def solve_spd_into(a, b, x):
         s = x[i]
         for k in range(i + 1, n):
             s -= a[k, i] * x[k]
+        x[i] = s / a[i, i]
+
+
+@numba.njit(cache=True, nogil=True)
+def solve_pivoted_into(a, b, x):
+    """Solve ``a x = b`` for a general square ``a`` by Gaussian elimination with partial
+    pivoting (row interchanges on the largest pivot of each column), in place.
+
+    For the small non-symmetric systems off the right-hand sides (the trim's Newton
+    step, ``models/flight_trim.py``): ``a`` is overwritten by its LU factors and ``b``
+    by the permuted, forward-substituted right-hand side; the solution goes into ``x``.
+    A singular or non-finite system gives NaN.
+
+    References
+    ----------
+    Golub, G. H., Van Loan, C. F., *Matrix Computations*, 4th ed., Johns Hopkins, 2013,
+    sec. 3.4 (Gaussian elimination with partial pivoting).
+    """
+    n = b.shape[0]
+    for k in range(n):
+        piv = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                piv = i
+        if not big > 0.0 or not math.isfinite(big):
+            x[:] = np.nan
+            return
+        if piv != k:
+            for j in range(n):
+                a[k, j], a[piv, j] = a[piv, j], a[k, j]
+            b[k], b[piv] = b[piv], b[k]
+        for i in range(k + 1, n):
+            f = a[i, k] / a[k, k]
+            a[i, k] = f
+            for j in range(k + 1, n):
+                a[i, j] -= f * a[k, j]
+            b[i] -= f * b[k]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= a[i, j] * x[j]
         x[i] = s / a[i, i]
