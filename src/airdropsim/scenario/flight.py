@@ -2,8 +2,8 @@
 
 No aerodynamic derivative set of a tube-launched folding-wing UAV is published
 (docs/references.md §5).  The defaults therefore build one for the reference vehicle
-(5.6 kg, 0.9 m long, 0.12 m body) in three steps, and each field says which step it
-comes from:
+(then 5.6 kg, now 5.85 kg; 0.9 m long, 0.12 m body) in three steps, and each field says
+which step it comes from:
 
 1. **Geometry (a choice).** Two equal straight wings in tandem, span b = 1.40 m (the
    Coyote, the nearest published tube-launched UAV, spans 1.47 m at 5.9 kg) and chord
@@ -297,7 +297,7 @@ class FlightControl(ScenarioTable):
     cruise_speed: float = _f(
         22.0,
         "m/s",
-        "airspeed held in level flight (1.43 x the 15.4 m/s stall speed at 5.6 kg)",
+        "airspeed held in level flight (1.40 x the 15.7 m/s sea-level stall speed at 5.85 kg)",
         "choice",
         gt=5,
         le=100,
