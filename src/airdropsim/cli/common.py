@@ -126,15 +126,23 @@ class InputError(ValueError):
     """Bad command-line input; reported in one line with exit status 2."""
 
 
+def one_line(message: str) -> str:
+    """``message`` on one line: line breaks in it (from a key or a path) written as
+    ``\\n`` and ``\\r``, so that an error is always one line."""
+    return str(message).replace("\r", "\\r").replace("\n", "\\n")
+
+
 def fail(message: str, code: int) -> None:
-    """Print ``error: message`` on stderr and exit with ``code``."""
-    err_console.print(f"error: {message}", markup=False, highlight=False, soft_wrap=True)
+    """Print ``error: message`` on stderr, on one line, and exit with ``code``."""
+    err_console.print(f"error: {one_line(message)}", markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(code)
 
 
 def warn(message: str) -> None:
-    """Print ``warning: message`` on stderr (the command goes on)."""
-    err_console.print(f"warning: {message}", markup=False, highlight=False, soft_wrap=True)
+    """Print ``warning: message`` on stderr, on one line (the command goes on)."""
+    err_console.print(
+        f"warning: {one_line(message)}", markup=False, highlight=False, soft_wrap=True
+    )
 
 
 # Library errors by module and class name.  A class can only have been raised once its

@@ -6,11 +6,13 @@ bad-input errors need none of it.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from airdropsim.cli import common
 from airdropsim.cli.common import (
     InputError,
     ModelOpt,
@@ -532,8 +534,31 @@ import airdropsim.cli.warmup  # noqa: E402, F401  (warmup)
 
 
 def run() -> None:
-    """Console-script entry point."""
-    app()
+    """Console-script entry point.
+
+    A usage error (an unknown command or option, a value of the wrong type, a missing
+    argument) is one line on stderr with exit status 2, as every other bad input; in
+    its standalone mode the command-line parser would print a usage block instead.
+    """
+    try:
+        code = app(prog_name="airdropsim", standalone_mode=False)
+    except Exception as err:
+        if type(err).__name__ == "Abort":  # Ctrl-C or end of input at a prompt
+            common.err_console.print("aborted", markup=False, highlight=False)
+            sys.exit(1)
+        message = getattr(err, "format_message", None)
+        if message is None or not isinstance(getattr(err, "exit_code", None), int):
+            raise
+        ctx = getattr(err, "ctx", None)
+        hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+        common.err_console.print(
+            f"error: {common.one_line(message())}{hint}",
+            markup=False,
+            highlight=False,
+            soft_wrap=True,
+        )
+        sys.exit(err.exit_code)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":  # pragma: no cover

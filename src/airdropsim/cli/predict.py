@@ -31,6 +31,14 @@ from airdropsim.cli.common import (
 
 __all__ = ["predict"]
 
+#: The option of each predictor setting whose option is not ``--`` + its name.
+_OPTIONS = {
+    "floor_height": "--floor",
+    "assimilate": "--filter/--no-filter",
+    "line_stretch_time": "--line-stretch-time",
+    "follow_canopy": "--follow-canopy/--no-follow-canopy",
+}
+
 
 @app.command()
 @guarded
@@ -169,7 +177,12 @@ def predict(
             follow_canopy=follow_canopy,
         )
     except PredictorSettingsError as err:
-        raise InputError(f"--{str(err).replace('_', '-')}") from None
+        name, _, rule = str(err).partition(": ")
+        if samples is not None and name in ("min_samples", "max_samples"):
+            option = "--samples"
+        else:
+            option = _OPTIONS.get(name, "--" + name.replace("_", "-"))
+        raise InputError(f"{option}: {rule}") from None
     s = scenario_from(scenario, set_)
     from airdropsim.cli.telemetry import read_any
     from airdropsim.telemetry.estimate import TelemetryFrame

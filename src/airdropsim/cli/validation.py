@@ -8,6 +8,7 @@ Bad data (``ReferenceDataError``) become one-line errors with exit status 2.
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
@@ -152,6 +153,8 @@ def compare_with_reference(
         raise InputError(f"--align {align!r}: unknown event (known: {', '.join(EVENTS)})")
     if origin not in ("auto", "file", "event"):
         raise InputError(f"--origin {origin!r}: unknown mode (known: auto, file, event)")
+    if event_time is not None and not math.isfinite(event_time):
+        raise InputError(f"--event-time: must be a finite time in s, got {event_time!r}")
     with _bad_data():
         ref = read_reference(reference)
         gaps = check_gaps(ref, max_gap)

@@ -194,6 +194,15 @@ class PredictorSettings:
                       self.canopy_sigmas)  # fmt: skip
         if not isinstance(self.follow_canopy, bool | np.bool_):
             raise bad("follow_canopy", "must be true or false", self.follow_canopy)
+        if self.threads is not None:
+            if not isinstance(self.threads, int) or self.threads < 1:
+                raise bad("threads", "must be a positive integer (unset: all cores)", self.threads)
+            if self.threads > 1:
+                import numba  # the compiled engine's pool: numba's thread count is its limit
+
+                most = numba.config.NUMBA_NUM_THREADS
+                if self.threads > most:
+                    raise bad("threads", f"must be at most {most} (this machine's)", self.threads)
         for name in ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v < 0):

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import math
 from datetime import UTC, datetime
-from typing import Any
+from typing import Any, get_args
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 from pydantic.fields import FieldInfo
 
 from airdropsim.scenario.errors import ScenarioError
@@ -34,11 +34,41 @@ def _f(default: Any, unit: str, description: str, source: str = "", **bounds: An
     return Field(default, description=description, json_schema_extra=extra, **bounds)
 
 
+def _numeric(annotation: Any) -> bool:
+    """Whether a field's type is a number or numbers (``float``, ``int | None``,
+    ``tuple[float, ...]``), where a boolean is not a value but a mistake."""
+    if annotation in (float, int):
+        return True
+    return any(_numeric(a) for a in get_args(annotation) if a is not Ellipsis)
+
+
 class ScenarioTable(BaseModel):
     """Base of every scenario table: unknown keys, NaN and inf are refused; assignment
-    is validated."""
+    is validated; a boolean given for a number is refused (pydantic would read ``true``
+    as 1)."""
 
     model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_boolean_numbers(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            numeric = _NUMERIC_FIELDS.get(cls)
+            if numeric is None:
+                numeric = frozenset(
+                    n for n, f in cls.model_fields.items() if _numeric(f.annotation)
+                )
+                _NUMERIC_FIELDS[cls] = numeric
+            for name in numeric.intersection(data):
+                value = data[name]
+                values = value if isinstance(value, list | tuple) else (value,)
+                if any(isinstance(v, bool) for v in values):
+                    raise ValueError(f"{name}: a number, got a boolean ({value!r})")
+        return data
+
+
+#: The numeric fields of each table (:meth:`ScenarioTable._no_boolean_numbers`).
+_NUMERIC_FIELDS: dict[type, frozenset[str]] = {}
 
 
 def check_triangle(name: str, ixx: float, iyy: float, izz: float) -> None:

@@ -112,6 +112,11 @@ def reference_scenario(overrides: list[str] | None = None) -> Scenario:
     return validate(apply_overrides(data, overrides))
 
 
+#: The largest scenario file read, bytes: a scenario is a few kB; this refuses a device
+#: such as ``/dev/zero`` or a wrong file before it fills the memory.
+MAX_SCENARIO_BYTES = 4 * 2**20
+
+
 def load_scenario(path: str | Path | None = None, overrides: list[str] | None = None) -> Scenario:
     """Load a scenario TOML file (or the reference when ``path`` is None).
 
@@ -126,9 +131,16 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] | None = 
     if p.is_dir():
         raise ScenarioError(f"{p}: is a directory, expected a TOML file")
     try:
-        text = p.read_text(encoding="utf-8")
+        with p.open("rb") as f:  # a file, or a pipe (process substitution)
+            raw = f.read(MAX_SCENARIO_BYTES + 1)
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as err:
         raise ScenarioError(f"{p}: cannot read ({err.__class__.__name__})") from None
+    if len(raw) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(
+            f"{p}: larger than {MAX_SCENARIO_BYTES // 2**20} MiB, not a scenario file "
+            "(a scenario is a few kB)"
+        )
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -136,11 +148,37 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] | None = 
     return validate(apply_overrides(data, overrides or []))
 
 
+#: TOML's escapes in a basic string (TOML 1.0, "String"); other control characters are
+#: written as ``\\uXXXX``.
+_TOML_ESCAPES = {
+    '"': '\\"',
+    "\\": "\\\\",
+    "\b": "\\b",
+    "\t": "\\t",
+    "\n": "\\n",
+    "\f": "\\f",
+    "\r": "\\r",
+}
+
+
+def _toml_string(text: str) -> str:
+    """``text`` as a TOML basic string: quotes, backslashes and control characters escaped."""
+    out = []
+    for ch in text:
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
 def _toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return f'"{v}"'
+        return _toml_string(v)
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, float):

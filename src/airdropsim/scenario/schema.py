@@ -88,8 +88,13 @@ class Deployment(ScenarioTable):
     chute_yaw: float = _f(0.0, "deg", "chute axis yaw relative to the UAV axis", ge=-180, le=180)
 
 
+#: The most output rows of a descent (``integrator.t_end / output_dt``): 1 kHz over
+#: 200 s.
+MAX_OUTPUT_ROWS = 200_000
+
+
 class Integrator(ScenarioTable):
-    """The scipy ``solve_ivp`` settings."""
+    """The integration settings of both engines (the compiled RK45 and ``solve_ivp``)."""
 
     method: Literal["RK45", "DOP853", "RK23", "Radau", "BDF", "LSODA"] = _f(
         "RK45", "-", "solve_ivp method"
@@ -106,6 +111,22 @@ class Integrator(ScenarioTable):
         ge=100,
         le=1_000_000_000,
     )
+
+    @model_validator(mode="after")
+    def _output_rows_bounded(self) -> Integrator:
+        """The descent's output grid, ``t_end / output_dt`` rows, is at most
+        :data:`MAX_OUTPUT_ROWS`: the compiled engine allocates it at the start, and a
+        finer grid fills the memory and the disk (1e-4 s over 60 s took 2.2 GB).  A
+        mission's rows end with the mission (level flight, some 15 s), not at
+        ``mission.t_end``."""
+        rows = self.t_end / self.output_dt
+        if rows > MAX_OUTPUT_ROWS:
+            raise ValueError(
+                f"output_dt: {self.output_dt:g} s gives {rows:.3g} output rows over "
+                f"integrator.t_end = {self.t_end:g} s; at most {MAX_OUTPUT_ROWS:,}, so "
+                f"output_dt >= {self.t_end / MAX_OUTPUT_ROWS:.3g} s"
+            )
+        return self
 
 
 class StabilizationSpec(ScenarioTable):

@@ -170,9 +170,12 @@ def _run(
     if resume and ident_path.exists():
         try:
             old = json.loads(ident_path.read_text())
-        except (OSError, ValueError):
-            old = None
-        if old is None or json.dumps(old) != key:
+        except (OSError, ValueError) as err:
+            raise CampaignError(
+                f"--resume: {ident_path} is not readable JSON ({err.__class__.__name__}); "
+                "use another --out or drop --resume"
+            ) from None
+        if json.dumps(old) != key:
             raise CampaignError(
                 f"--resume: {out} holds a different campaign (scenario, seed, model, engine, "
                 "end point or chunk size differ); use another --out or drop --resume"

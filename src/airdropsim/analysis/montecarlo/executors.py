@@ -183,6 +183,11 @@ class _Dask(_Executor):
                 self.client = Client(scheduler, timeout="20s")
             except (OSError, TimeoutError) as err:
                 raise CampaignError(f"--scheduler {scheduler}: cannot connect ({err})") from None
+            except ValueError as err:  # not an address: no port, an unknown protocol
+                raise CampaignError(
+                    f"--scheduler {scheduler}: not a scheduler address ({err}; e.g. "
+                    "tcp://127.0.0.1:8786)"
+                ) from None
 
     def run(self, tasks):
         from dask.distributed import as_completed
