@@ -127,3 +127,9 @@ def test_a_scenario_name_survives_the_written_toml(name):
     proc = _run("example", "--set", f"name={name}")
     assert proc.returncode == 0, proc.stderr
     assert tomllib.loads(proc.stdout)["name"] == expected
+
+
+def test_a_seed_without_a_sample_is_named_in_a_warning(tmp_path):
+    proc = _run("simulate", "--model", "pointmass", "--seed", "5", "--out", str(tmp_path / "s"))
+    assert proc.returncode == 0, proc.stderr
+    assert "warning: --seed 5 is ignored without --sample" in proc.stderr

@@ -126,6 +126,8 @@ def simulate(
         raise InputError(f"--engine {engine!r}: unknown (choose {', '.join(ENGINE_CHOICES)})")
     check_model(model)
     check_telemetry_options(telemetry, telemetry_rate, sample)
+    if sample is None and seed != 0:
+        warn(f"--seed {seed} is ignored without --sample K (the run is the scenario's own)")
     if sample is not None:
         from airdropsim.cli.montecarlo import simulate_sample
 
