@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import csv
 import math
-import socket
 import subprocess
 import sys
 import threading
@@ -34,6 +33,7 @@ from airdropsim.telemetry.flight_log import simulated_telemetry
 from airdropsim.telemetry.live import LiveMavlink
 from airdropsim.telemetry.mavlink_codec import mavutil
 from airdropsim.telemetry.tlog_io import read_tlog, write_tlog
+from tests.reference.udp import free_port
 
 SETS = ["deployment.altitude=120", "wind.speed=1", "deployment.track_heading=70"]
 N_ESTIMATES = 12
@@ -230,12 +230,6 @@ def test_a_bad_predictor_setting_is_one_line_and_exit_2(logs, tmp_path, option, 
     _, _, _, csv_path = logs
     proc = cli("--replay", str(csv_path), option, value, "--out", str(tmp_path / "o"))
     one_line_error(proc, fragment)
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def test_stream_that_stops_ends_with_the_last_prediction_written(logs, tmp_path):

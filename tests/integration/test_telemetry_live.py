@@ -9,7 +9,6 @@ with a timeout.
 from __future__ import annotations
 
 import math
-import socket
 import subprocess
 import sys
 import threading
@@ -25,6 +24,7 @@ from airdropsim.telemetry.flight_log import simulated_telemetry, write_telemetry
 from airdropsim.telemetry.live import LiveMavlink
 from airdropsim.telemetry.mavlink_codec import mavutil
 from airdropsim.telemetry.tlog_io import read_tlog
+from tests.reference.udp import free_port, wait_until_bound
 
 SPEEDUP = 20.0
 
@@ -142,25 +142,6 @@ def test_an_unusable_address_is_an_error():
             LiveMavlink(address)
     with pytest.raises(TelemetryError, match="timeout"):
         LiveMavlink("udpin:127.0.0.1:0", timeout=0.0)
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_until_bound(port: int, proc, limit: float = 120.0) -> None:
-    """Block until some process has bound the UDP ``port`` (our own bind then fails)."""
-    deadline = time.monotonic() + limit
-    while time.monotonic() < deadline and proc.poll() is None:
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-            try:
-                s.bind(("127.0.0.1", port))
-            except OSError:
-                return
-        time.sleep(0.05)
-    raise AssertionError(f"the command did not bind udp port {port}")
 
 
 def test_cli_estimates_from_a_live_stream(logged, tmp_path):

@@ -43,19 +43,26 @@ WORKERS_HELP = (
 )
 
 
-def _check_out(value: Path | None) -> Path | None:
-    """``--out DIR``: refused at once when DIR, or the first existing parent, is a file."""
-    if value is None:
-        return None
+def folder_problem(option: str, value: Path) -> str | None:
+    """Why the output folder ``value`` of ``option`` cannot be written (None: it can): it,
+    or its first existing parent, is not a writable directory."""
     existing = value
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
     if existing == value and not value.is_dir():
-        fail(f"--out {value}: exists and is not a directory", EXIT_BAD_INPUT)
+        return f"{option} {value}: exists and is not a directory"
     if not existing.is_dir():
-        fail(f"--out {value}: {existing} is a file, not a directory", EXIT_BAD_INPUT)
+        return f"{option} {value}: {existing} is a file, not a directory"
     if not os.access(existing, os.W_OK):
-        fail(f"--out {value}: {existing} is not writable", EXIT_BAD_INPUT)
+        return f"{option} {value}: {existing} is not writable"
+    return None
+
+
+def _check_out(value: Path | None) -> Path | None:
+    """``--out DIR``: refused at once when DIR, or the first existing parent, is a file."""
+    problem = None if value is None else folder_problem("--out", value)
+    if problem is not None:
+        fail(problem, EXIT_BAD_INPUT)
     return value
 
 

@@ -33,6 +33,7 @@ from airdropsim.cli.common import (
     write_page,
 )
 from airdropsim.cli.telemetry import (
+    DEFAULT_RATE,
     TelemetryNoiseOpt,
     TelemetryOpt,
     TelemetryRateOpt,
@@ -111,7 +112,7 @@ def simulate(
         ),
     ] = "auto",
     telemetry: TelemetryOpt = None,
-    telemetry_rate: TelemetryRateOpt = 10.0,
+    telemetry_rate: TelemetryRateOpt = DEFAULT_RATE,
     telemetry_seed: TelemetrySeedOpt = 0,
     telemetry_noise: TelemetryNoiseOpt = True,
 ) -> None:

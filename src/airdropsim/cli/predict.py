@@ -6,7 +6,7 @@ estimate through a :class:`~airdropsim.predict.predictor.Predictor` and writes
 ``DIR/predictions.csv`` (one row per update, flushed as it is made) and
 ``DIR/prediction.png`` (the convergence figure).  A file is read whole first (a bad file
 is one line, exit 2); a live stream skips bad messages with a warning and ends after
-``--timeout`` s of silence with the last prediction written (exit 2 if nothing came).
+``--timeout`` s without an estimate, with the last prediction written (exit 2 if nothing came).
 """
 
 from __future__ import annotations
@@ -92,7 +92,9 @@ def predict(
     ] = None,
     timeout: Annotated[
         float,
-        typer.Option("--timeout", metavar="S", help="live stream: seconds of silence that end it"),
+        typer.Option(
+            "--timeout", metavar="S", help="live stream: seconds without an estimate that end it"
+        ),
     ] = 5.0,
     threads: Annotated[
         int | None, typer.Option("--threads", metavar="N", help="compiled-engine threads")
@@ -153,6 +155,10 @@ def predict(
     """
     if (replay is None) == (mavlink is None):
         raise InputError("give exactly one of --replay FILE and --mavlink ADDRESS")
+    if mavlink is not None:
+        from airdropsim.telemetry.live import check_stream_options
+
+        check_stream_options(mavlink, timeout)  # before the predictor, the folder, the port
     if samples is not None:
         min_samples = max_samples = samples
     if not (math.isfinite(deadline) and deadline > 0):  # in the option's ms, not in s

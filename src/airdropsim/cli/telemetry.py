@@ -15,14 +15,18 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from airdropsim.cli.common import (
+    EXIT_BAD_INPUT,
     InputError,
     OutOpt,
     SetOpt,
     app,
     console,
     err_console,
+    fail,
+    folder_problem,
     guarded,
     scenario_from,
+    warn,
 )
 
 if TYPE_CHECKING:
@@ -45,10 +49,22 @@ TelemetryRateOpt = Annotated[
     float,
     typer.Option("--telemetry-rate", metavar="HZ", help="telemetry rate, Hz (with --telemetry)"),
 ]
+
+
+def _check_seed(value: int) -> int:
+    """``--telemetry-seed N``: 0 or more (numpy's seeds), refused while parsing (exit 2)."""
+    if value is not None and value < 0:
+        fail(f"--telemetry-seed: must be 0 or more, got {value}", EXIT_BAD_INPUT)
+    return value
+
+
 TelemetrySeedOpt = Annotated[
     int,
     typer.Option(
-        "--telemetry-seed", metavar="N", help="seed of the telemetry noise (with --telemetry)"
+        "--telemetry-seed",
+        metavar="N",
+        help="seed of the telemetry noise, 0 or more (with --telemetry)",
+        callback=_check_seed,
     ),
 ]
 TelemetryNoiseOpt = Annotated[
@@ -61,11 +77,15 @@ TelemetryNoiseOpt = Annotated[
 
 #: Highest telemetry rate accepted, Hz (a flight controller streams at most a few hundred).
 MAX_RATE = 1000.0
+#: Estimates per second of ``--telemetry`` (a flight controller's usual log rate), Hz.
+DEFAULT_RATE = 10.0
 
 
 def check_telemetry_options(telemetry: Path | None, rate: float, sample: int | None) -> None:
     """Refuse bad telemetry options before any integration (exit 2)."""
     if telemetry is None:
+        if rate != DEFAULT_RATE:
+            warn(f"--telemetry-rate {rate:g} is ignored without --telemetry DIR")
         return
     if not (math.isfinite(rate) and 0 < rate <= MAX_RATE):
         raise InputError(f"--telemetry-rate: must be in (0, {MAX_RATE:g}] Hz, got {rate:g}")
@@ -73,8 +93,9 @@ def check_telemetry_options(telemetry: Path | None, rate: float, sample: int | N
         raise InputError(
             "--telemetry works with simulate and simulate --mission, not with --sample"
         )
-    if telemetry.exists() and not telemetry.is_dir():
-        raise InputError(f"--telemetry: {telemetry} exists and is not a directory")
+    problem = folder_problem("--telemetry", telemetry)
+    if problem is not None:
+        raise InputError(problem)
 
 
 def write_flight_telemetry(
@@ -125,12 +146,19 @@ def estimates(
     mavlink: Annotated[
         str | None,
         typer.Option(
-            "--mavlink", metavar="ADDRESS", help="live MAVLink stream, e.g. udpin:127.0.0.1:14550"
+            "--mavlink",
+            metavar="ADDRESS",
+            help="live MAVLink stream, a network address: udpin:, udpout:, udp:, tcp: or "
+            "tcpin:HOST:PORT, e.g. udpin:127.0.0.1:14550",
         ),
     ] = None,
     timeout: Annotated[
         float,
-        typer.Option("--timeout", metavar="S", help="live stream: seconds of silence that end it"),
+        typer.Option(
+            "--timeout",
+            metavar="S",
+            help="live stream: seconds without an estimate that end it (finite, > 0)",
+        ),
     ] = 5.0,
     window: Annotated[
         float, typer.Option("--window", metavar="S", help="wind-estimate window, s")
@@ -141,8 +169,9 @@ def estimates(
     """Read telemetry into DIR/estimates.csv and print the wind estimated from its end.
 
     Files are read whole: a bad message or row refuses the file with one line (exit 2).
-    A live stream skips bad messages with a warning and ends after --timeout seconds
-    without any message.
+    A live stream (a network address: udpin:, udpout:, udp:, tcp:, tcpin:) skips bad
+    messages with a warning and ends once --timeout seconds have passed without an
+    estimate (heartbeats alone do not keep it going).
     """
     from airdropsim.telemetry.csv_io import write_estimates_csv
     from airdropsim.telemetry.estimate import EstimateSeries, TelemetryFrame
@@ -150,6 +179,12 @@ def estimates(
 
     if (source is None) == (mavlink is None):
         raise InputError("give exactly one of a telemetry FILE and --mavlink ADDRESS")
+    if not (math.isfinite(window) and window > 0):
+        raise InputError(f"--window: must be a finite number of seconds > 0, got {window!r}")
+    if mavlink is not None:
+        from airdropsim.telemetry.live import check_stream_options
+
+        check_stream_options(mavlink, timeout)  # before the scenario, the port or any work
     s = scenario_from(scenario, set_)
     frame = TelemetryFrame.from_scenario(s)
     if mavlink is not None:

@@ -61,8 +61,10 @@ def read_tlog(
     Raises
     ------
     TelemetryError
-        The file is missing or unreadable, a message is bad (``mavlink_codec``), or the
-        log yields no estimate.
+        The file is missing or unreadable; a frame is damaged (a bad checksum or bytes that
+        are no frame: pymavlink's ``BAD_DATA``, named by message number and byte offset)
+        or cut short at the end; a message is bad (``mavlink_codec``); or the log yields
+        no estimate.
     """
     p = Path(path)
     if not p.is_file():
@@ -71,16 +73,33 @@ def read_tlog(
     asm = EstimateAssembler(frame, strict=True, source=str(p), max_attitude_age=max_attitude_age)
     conn = mavutil().mavlink_connection(str(p), dialect="common")
     estimates = []
+    end = 0  # the byte just after the last whole frame
     try:
         while True:
+            start = conn.f.tell()  # the frame's arrival time, then the frame
             msg = conn.recv_match()
             if msg is None:
                 break
+            if msg.get_type() == "BAD_DATA":
+                # pymavlink hands a frame with a bad checksum, or bytes that are no frame,
+                # on as BAD_DATA: the log is damaged there and is refused, not skipped
+                reason = getattr(msg, "reason", "") or "not a MAVLink frame"
+                raise TelemetryError(
+                    f"{p}: message {asm.n_messages + 1} at byte {start}: bad MAVLink data "
+                    f"({reason}); a damaged log is refused whole"
+                )
+            end = conn.f.tell()
             est = asm.feed(msg)
             if est is not None:
                 estimates.append(est)
     finally:
         conn.close()
+    size = p.stat().st_size
+    if end < size and asm.n_messages:
+        raise TelemetryError(
+            f"{p}: byte {end}: the log ends inside a record ({size - end} byte(s) after the "
+            f"last whole MAVLink frame, message {asm.n_messages}): a truncated log is refused"
+        )
     if not estimates:
         found = "no position message" if asm.position_type is None else "no usable position"
         raise TelemetryError(

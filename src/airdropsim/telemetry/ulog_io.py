@@ -14,12 +14,17 @@ Topics (PX4 uORB messages; timestamps in microseconds since boot):
 
 Each estimate takes the latest attitude and rate samples at or before its time, no older
 than ``max_age``, and so does the position from ``vehicle_global_position``.  A log is
-used whole or refused with one line (:class:`TelemetryError`): a missing topic or field,
-NaN, time not increasing, no sample recent enough.
+used whole or refused with one line (:class:`TelemetryError`): a file pyulog finds corrupt
+or one that ends inside a message (truncated), a missing topic or field, NaN, a negative
+uncertainty, time not increasing, no sample recent enough.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
+import mmap
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -80,6 +85,27 @@ def _latest(topic: dict, t: np.ndarray, max_age: float, name: str, src: str) -> 
     return idx
 
 
+def _cut_at(path: Path, ulog) -> int | None:
+    """The offset of a message the file ends inside (a truncated log), or ``None``.
+
+    Every ULog message after the 16-byte file header is ``uint16 msg_size``, ``uint8
+    msg_type`` and ``msg_size`` bytes, so walking the sizes from the header (or from the
+    last appended-data offset) must land on the end of the file; pyulog stops quietly at a
+    message cut short.  A log cut exactly between two messages cannot be told from one
+    that ended there (the format has no end marker or count).
+    """
+    size = path.stat().st_size
+    starts = [o for o in getattr(ulog, "_appended_offsets", ()) if 16 < o < size]
+    pos = max(starts, default=16)
+    with path.open("rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:
+        while pos + 3 <= size:
+            (msg_size,) = struct.unpack_from("<H", data, pos)
+            if pos + 3 + msg_size > size:
+                return pos
+            pos += 3 + msg_size
+    return pos if pos != size else None
+
+
 def read_ulog(
     path: str | Path, frame: TelemetryFrame | None = None, max_age: float = 0.25
 ) -> EstimateSeries:
@@ -88,7 +114,8 @@ def read_ulog(
     Raises
     ------
     TelemetryError
-        Unreadable file, missing topic or field, NaN, time not increasing, stale samples.
+        Unreadable, corrupt or truncated file, missing topic or field, NaN, a negative
+        uncertainty, time not increasing, stale samples.
     """
     from pyulog import ULog
 
@@ -98,11 +125,23 @@ def read_ulog(
         raise TelemetryError(f"{src}: file not found" if not p.exists() else f"{src}: not a file")
     frame = TelemetryFrame() if frame is None else frame
     try:
-        ulog = ULog(src, list(ULOG_TOPICS))
+        with contextlib.redirect_stdout(io.StringIO()):  # pyulog prints its findings
+            ulog = ULog(src, list(ULOG_TOPICS))
     except Exception as err:  # pyulog raises several types for a corrupt file
         raise TelemetryError(
             f"{src}: not a readable ULog file ({err.__class__.__name__}: {err})"
         ) from None
+    if ulog.file_corruption:
+        raise TelemetryError(
+            f"{src}: corrupt ULog file (pyulog found messages it could not parse and skipped "
+            "bytes to recover): a damaged log is refused whole"
+        )
+    cut = _cut_at(p, ulog)
+    if cut is not None:
+        raise TelemetryError(
+            f"{src}: byte {cut}: the log ends inside a message ({p.stat().st_size - cut} "
+            "byte(s) after the last whole message): a truncated log is refused"
+        )
     local = _topic(ulog, "vehicle_local_position", src, required=True)
     att = _topic(ulog, "vehicle_attitude", src, required=True)
     rates = _topic(ulog, "vehicle_angular_velocity", src, required=True)
@@ -127,6 +166,14 @@ def read_ulog(
     ir = _latest(rates, t, max_age, "vehicle_angular_velocity", src)
     w = frames.rates_frd_to_body(np.column_stack([rates[f"xyz[{k}]"][ir] for k in range(3)]))
     eph, epv, evh, evv = (local[f] for f in ("eph", "epv", "evh", "evv"))
+    for f, values in zip(("eph", "epv", "evh", "evv"), (eph, epv, evh, evv), strict=True):
+        if np.any(values < 0):
+            i = int(np.flatnonzero(values < 0)[0])
+            what = "position_sigma" if f.startswith("ep") else "velocity_sigma"
+            raise TelemetryError(
+                f"{src}: topic vehicle_local_position: field {f} is {values[i]:g} at "
+                f"t = {t[i]:.6g} s: a 1-sigma uncertainty ({what}) cannot be negative"
+            )
     series = EstimateSeries(
         t,
         pos,
@@ -137,5 +184,12 @@ def read_ulog(
         velocity_sigma=np.column_stack([evh, evv, evh]),
         source=src,
     )
+    # the checks of Estimate, which the other readers build row by row, on the arrays: the
+    # fields are finite and the quaternions unit, but a conversion may still overflow
+    for name in ("position", "velocity", "quaternion", "body_rates"):
+        bad = ~np.all(np.isfinite(getattr(series, name)), axis=1)
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise TelemetryError(f"{src}: estimate at t = {t[i]:.6g} s: {name} is not finite")
     series.notes.append(f"EKF origin {ref}; {len(t)} vehicle_local_position samples")
     return series
