@@ -65,6 +65,7 @@ from airdropsim.analysis.aero_fit_result import (
     fit_toml_fragment,
     scenario_coefficients,
 )
+from airdropsim.integrate.errors import SimulationError
 from airdropsim.physics.canopy import (
     MODE_AXIAL,
     MODE_DIRECTIONS,
@@ -84,6 +85,7 @@ __all__ = [
     "AeroFit",
     "Coefficient",
     "FitError",
+    "FitFailed",
     "SubFit",
     "aero_data_from_columns",
     "canopy_history",
@@ -101,6 +103,54 @@ COND_WARN = 1e4
 RANK_RTOL = 1e-9
 #: Coefficients whose variance inflation factor exceeds this are named in the warning.
 VIF_WARN = 1e4
+
+
+class FitFailed(SimulationError):
+    """The least-squares fit failed numerically: a statistic (coefficient, standard error,
+    residual sum of squares, R^2, fitted load) is not finite in double precision, or an
+    equation's entry is too large to be squared.  A ``SimulationError``, so the CLI reports
+    it in one line with exit status 3; raised before any file is written.
+
+    Why a numerical failure and not bad input: the fit takes any canopy, from a model in a
+    wind tunnel (loads of grams-force) to a cargo canopy (MN), so no load bound holds for
+    every data file; what can be stated exactly is that the fit's sums must be finite.  The
+    message names the data sample whose entry dominates the failed fit (its index, data
+    row and time), so the offending row of the file is found at once.
+    """
+
+
+def _entry_limit(n_entries: int) -> float:
+    """Largest entry of an equation the fit accepts: the squares of ``n_entries`` such
+    entries, summed (the fit forms sums of squares), stay a decade below the largest
+    double (about 1.3e153 for 100 entries)."""
+    return math.sqrt(np.finfo(float).max / max(n_entries, 1)) / 10.0
+
+
+def _failed(
+    what: str,
+    label: str,
+    x: np.ndarray,
+    y: np.ndarray,
+    kept: np.ndarray,
+    names: Sequence[str],
+    unit: str,
+    data: AeroData,
+) -> FitFailed:
+    """The error of a failed fit: what is not finite, and the sample with the largest entry
+    in the equations ``x theta = y`` (one row per component and kept sample,
+    component-major)."""
+    with np.errstate(invalid="ignore"):
+        ax = np.where(np.isfinite(x), np.abs(x), np.inf).max(axis=1)
+        ay = np.where(np.isfinite(y), np.abs(y), np.inf)
+    r = int(np.argmax(np.maximum(ax, ay)))
+    c, i = divmod(r, len(kept))
+    k = int(kept[i])
+    where = f"sample {k} (data row {k + 1}, t = {float(data.t[k]):g} s)"
+    if ay[r] >= ax[r]:
+        where += f": measured {names[c]} = {float(y[r]):g} {unit}"
+    else:
+        where += f": dynamic pressure {float(data.qbar[k]):g} Pa"
+    return FitFailed(f"fit failed: {data.source}: the {label} fit's {what}; largest entry: {where}")
 
 
 def _structure(scenario: Scenario):
@@ -266,9 +316,29 @@ def _lstsq(
         "rss": rss,
         "sigma": math.sqrt(sigma2) if dof > 0 else float("nan"),
         "r2": 1.0 - rss / tss if tss > 0 else float("nan"),
+        "tss": tss,
         "cond": cond,
     }
     return theta, stderr, vif, identifiable, stats, warnings
+
+
+def _not_finite(
+    theta: np.ndarray, stderr: np.ndarray, identifiable: np.ndarray, stats: dict[str, Any]
+) -> str | None:
+    """Which of a fit's statistics is not finite (None: all are).  NaN by design, not
+    reported: the standard error of a coefficient the data cannot identify, and R^2 when
+    the measured loads do not vary (zero total sum of squares)."""
+    if not np.all(np.isfinite(theta)):
+        return "coefficients are"
+    if not np.all(np.isfinite(stderr[identifiable])):
+        return "standard errors are"
+    if not math.isfinite(stats["rss"]):
+        return "residual sum of squares is"
+    if not (math.isfinite(stats["sigma"]) or stats["dof"] <= 0):
+        return "residual standard deviation is"
+    if not (math.isfinite(stats["r2"]) or stats["tss"] == 0.0):
+        return "R^2 is"
+    return None
 
 
 def fit_aero(
@@ -304,6 +374,9 @@ def fit_aero(
     FitError
         Fewer samples than coefficients, an unknown name in ``fixed``, or no
         equation left.
+    FitFailed
+        A statistic of the fit is not finite (:class:`FitFailed`), naming the sample
+        that dominates the failed equations.
     """
     from scipy import stats as sps
 
@@ -372,7 +445,19 @@ def fit_aero(
                 f"{data.source}: {x.shape[0]} {label} equations for {x.shape[1]} coefficients"
             )
         coef_names = [mm[0] for mm, f in zip(meta, free, strict=True) if f]
-        th, se_f, vif_f, ident_f, st, warn = _lstsq(x, y, coef_names, cond_warn, label)
+        kept = np.flatnonzero(keep)
+        y_unit = unit if weights == "load" else "(coefficient units)"
+
+        failed = (label, x, y, kept, names, y_unit, data)  # where a failure is told
+        limit = _entry_limit(x.size + y.size)
+        if not (np.all(np.abs(x) <= limit) and np.all(np.abs(y) <= limit)):
+            what = f"equations have an entry above {limit:.1e}, too large to square"
+            raise _failed(what, *failed)
+        with np.errstate(all="ignore"):
+            th, se_f, vif_f, ident_f, st, warn = _lstsq(x, y, coef_names, cond_warn, label)
+        bad = _not_finite(th, se_f, ident_f, st)
+        if bad:
+            raise _failed(f"{bad} not finite", *failed)
         warnings.extend(warn)
         # back to all coefficients of this fit (fixed ones: scenario value, no error)
         theta = theta_fixed.copy()
@@ -412,10 +497,13 @@ def fit_aero(
         comp_r2, comp_rms = {}, {}
         for c, cname in enumerate(names):
             mk = measured[c][keep]
-            rk = mk - fitted[c][keep]
-            tss = float(np.sum((mk - mk.mean()) ** 2))
-            comp_r2[cname] = 1.0 - float(rk @ rk) / tss if tss > 0 else float("nan")
-            comp_rms[cname] = float(np.sqrt(np.mean(rk * rk)))
+            with np.errstate(all="ignore"):
+                rk = mk - fitted[c][keep]
+                tss = float(np.sum((mk - mk.mean()) ** 2))
+                comp_r2[cname] = 1.0 - float(rk @ rk) / tss if tss > 0 else float("nan")
+                comp_rms[cname] = float(np.sqrt(np.mean(rk * rk)))
+            if not (math.isfinite(tss) and math.isfinite(comp_rms[cname])):
+                raise _failed(f"{cname} residuals are not finite", *failed)
         subfits.append(
             SubFit(
                 label,

@@ -246,6 +246,8 @@ def fit_toml_fragment(fit: AeroFit) -> str:
             return f"{c.name} held at the scenario value (--fix)"
         if not c.identifiable:
             return "NOT identifiable from the data (scenario value kept)"
+        if c.ci95 is None or c.stderr is None:
+            return f"{c.name} = {c.value:.6g} (no standard error or 95 % interval)"
         lo, hi = c.ci95
         return f"{c.name} = {c.value:.6g} +- {c.stderr:.2g} (95 %: {lo:.6g} .. {hi:.6g})"
 

@@ -19,7 +19,13 @@ import numpy as np
 
 from airdropsim.scenario.errors import ScenarioError
 
-__all__ = ["INFLATED_STATE_CSV_COLUMNS", "InflatedState", "load_inflated_state"]
+__all__ = [
+    "ANGULAR_RATE_MAX",
+    "INFLATED_STATE_CSV_COLUMNS",
+    "SPEED_MAX",
+    "InflatedState",
+    "load_inflated_state",
+]
 
 
 #: Columns of an inflated-state CSV (angles in deg, rates in deg/s; units as the JSON).
@@ -37,6 +43,19 @@ _CSV_OPTIONAL = {
     "modal_q": tuple(f"q{i}" for i in range(1, 7)),
     "modal_qdot": tuple(f"qd{i}" for i in range(1, 7)),
 }
+
+
+#: Largest speed of a handed-over state, m/s: the UAV's velocity and each modal rate.
+#: 340 m/s is the speed of sound at sea level (ISA, 15 degC): more than twice the fastest
+#: deployment the scenario accepts (``deployment.horizontal_speed`` up to 150 m/s; a
+#: tube-launched UAV deploys at 30-50 m/s) and the edge of the incompressible aerodynamics
+#: every model uses, yet far below a typo's 1e6 m/s.
+SPEED_MAX = 340.0
+#: Largest angular rate of a handed-over state, deg/s (UAV, canopy and bearing): 3600
+#: deg/s, ten revolutions a second, is several times the spin of a UAV leaving its tube or
+#: tumbling under a canopy (the stabilisation criterion's rate limit is at most 1000 deg/s)
+#: and far below an absurd 1e7 deg/s.
+ANGULAR_RATE_MAX = 3600.0
 
 
 @dataclass(frozen=True)
@@ -92,18 +111,25 @@ def _vector(path: Path, name: str, value: Any, length: int) -> np.ndarray:
     for i, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise _error(path, f"{name}[{i}]: expected a number, got {v!r}")
-        if not math.isfinite(float(v)):
-            raise _error(path, f"{name}[{i}]: must be a finite number")
-        out.append(float(v))
+        out.append(_finite(path, f"{name}[{i}]", v))
     return np.array(out)
+
+
+def _finite(path: Path, name: str, value: int | float) -> float:
+    """``value`` as a finite float (an integer too large for a float is not finite)."""
+    try:
+        v = float(value)
+    except OverflowError:
+        v = math.inf
+    if not math.isfinite(v):
+        raise _error(path, f"{name}: must be a finite number")
+    return v
 
 
 def _number(path: Path, name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise _error(path, f"{name}: expected a number, got {value!r}")
-    if not math.isfinite(float(value)):
-        raise _error(path, f"{name}: must be a finite number")
-    return float(value)
+    return _finite(path, name, value)
 
 
 def _table(path: Path, data: dict, name: str, required: bool) -> dict:
@@ -125,9 +151,24 @@ def _check_keys(path: Path, where: str, table: dict, allowed: set[str]) -> None:
             )
 
 
+def _no_duplicates(path: Path):
+    """``object_pairs_hook`` of :func:`json.loads`: an object giving a key twice is
+    refused (plain JSON keeps the last silently)."""
+
+    def hook(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in pairs:
+            if key in out:
+                raise _error(path, f"{key}: duplicate key (each key may be given once)")
+            out[key] = value
+        return out
+
+    return hook
+
+
 def _from_json(path: Path, text: str) -> InflatedState:
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_no_duplicates(path))
     except json.JSONDecodeError as err:
         raise _error(path, f"malformed JSON: {err.msg} (line {err.lineno})") from None
     if not isinstance(data, dict):
@@ -144,7 +185,7 @@ def _from_json(path: Path, text: str) -> InflatedState:
     _check_keys(path, "bearing", bearing, {"angle", "rate"})
     modes = _table(path, data, "modes", False)
     _check_keys(path, "modes", modes, {"q", "qdot"})
-    return InflatedState(
+    state = InflatedState(
         t=_number(path, "t", data.get("t", 0.0)),
         uav_position=_vector(path, "uav.position", uav["position"], 3),
         uav_velocity=_vector(path, "uav.velocity", uav["velocity"], 3),
@@ -164,13 +205,19 @@ def _from_json(path: Path, text: str) -> InflatedState:
         modal_qdot=_vector(path, "modes.qdot", modes["qdot"], 6) if "qdot" in modes else None,
         source=str(path),
     )
+    _check_physical(path, state, _JSON_FIELDS)
+    return state
 
 
 def _from_csv(path: Path, text: str) -> InflatedState:
-    rows = [r for r in csv.reader(text.splitlines()) if r and not r[0].lstrip().startswith("#")]
+    reader = csv.reader(text.splitlines())
+    rows: list[tuple[int, list[str]]] = []  # (file line, cells)
+    for r in reader:
+        if r and not r[0].lstrip().startswith("#"):
+            rows.append((reader.line_num, r))
     if len(rows) < 2:
         raise _error(path, "expected a header row and at least one data row")
-    header = [h.strip() for h in rows[0]]
+    header = [h.strip() for h in rows[0][1]]
     if len(set(header)) != len(header):
         raise _error(path, "duplicate column names in the header")
     known = {c for group in INFLATED_STATE_CSV_COLUMNS for c in group}
@@ -178,19 +225,31 @@ def _from_csv(path: Path, text: str) -> InflatedState:
     for h in header:
         if h not in known:
             raise _error(path, f"column {h!r}: unknown (see docs/mission.md)")
-    last = rows[-1]  # a time history hands over its last row
-    line_no = len(rows)
-    if len(last) != len(header):
-        raise _error(path, f"row {line_no}: {len(last)} values for {len(header)} columns")
+    # every row of a time history is checked (field count, numbers, time order); the
+    # last is the hand-off
     values: dict[str, float] = {}
-    for h, raw in zip(header, last, strict=True):
-        try:
-            v = float(raw)
-        except ValueError:
-            raise _error(path, f"row {line_no}, column {h!r}: not a number: {raw!r}") from None
-        if not math.isfinite(v):
-            raise _error(path, f"row {line_no}, column {h!r}: must be a finite number")
-        values[h] = v
+    previous_t: float | None = None
+    for line_no, row in rows[1:]:
+        if len(row) != len(header):
+            raise _error(path, f"line {line_no}: {len(row)} values for {len(header)} columns")
+        values = {}
+        for h, raw in zip(header, row, strict=True):
+            try:
+                v = float(raw)
+            except ValueError:
+                raise _error(path, f"line {line_no}, column {h!r}: not a number: {raw!r}") from None
+            if not math.isfinite(v):
+                raise _error(path, f"line {line_no}, column {h!r}: must be a finite number")
+            values[h] = v
+        t = values.get("t")
+        if t is not None and previous_t is not None and not t > previous_t:
+            raise _error(
+                path,
+                f"line {line_no}, column 't': time {t:g} s after {previous_t:g} s "
+                "(the rows of a time history must have increasing times)",
+            )
+        previous_t = t
+    line_no = rows[-1][0]
 
     def group(names: tuple[str, ...], required: bool) -> np.ndarray | None:
         present = [n in values for n in names]
@@ -206,7 +265,7 @@ def _from_csv(path: Path, text: str) -> InflatedState:
     req = [group(g, True) for g in INFLATED_STATE_CSV_COLUMNS]
     opt = {k: group(g, False) for k, g in _CSV_OPTIONAL.items()}
     bearing = opt["bearing"]
-    return InflatedState(
+    state = InflatedState(
         t=float(req[0][0]),
         uav_position=req[1],
         uav_velocity=req[2],
@@ -220,6 +279,78 @@ def _from_csv(path: Path, text: str) -> InflatedState:
         modal_qdot=opt["modal_qdot"],
         source=str(path),
     )
+    fields = {k: f"line {line_no}, {v}" for k, v in _CSV_FIELDS.items()}
+    _check_physical(path, state, fields)
+    return state
+
+
+#: How the physical checks name the fields of a JSON file and of a CSV file.
+_JSON_FIELDS = {
+    "height": "uav.position[1]",
+    "chute_height": "chute.position[1]",
+    "velocity": "uav.velocity",
+    "angular_rate": "uav.angular_rate",
+    "chute_angular_rate": "chute.angular_rate",
+    "bearing_rate": "bearing.rate",
+    "modal_qdot": "modes.qdot[{i}]",
+}
+_CSV_FIELDS = {
+    "height": "column 'uav_y'",
+    "chute_height": "column 'chute_y'",
+    "velocity": "columns 'uav_vx', 'uav_vy', 'uav_vz'",
+    "angular_rate": "columns 'uav_wx', 'uav_wy', 'uav_wz'",
+    "chute_angular_rate": "columns 'chute_wx', 'chute_wy', 'chute_wz'",
+    "bearing_rate": "column 'bearing_rate'",
+    "modal_qdot": "column 'qd{n}'",
+}
+
+
+def _check_physical(path: Path, state: InflatedState, fields: dict[str, str]) -> None:
+    """Refuse a state no UAV under a canopy can be in, naming the field: the UAV or the
+    canopy below the ground (height ``y`` < 0 in the ground frame, whose ``y = 0`` is the
+    ground), a speed above :data:`SPEED_MAX` (the UAV's velocity, a modal rate) or an
+    angular rate above :data:`ANGULAR_RATE_MAX` (UAV, canopy, bearing)."""
+    if state.uav_position[1] < 0:
+        raise _error(
+            path,
+            f"{fields['height']}: height {state.uav_position[1]:g} m is below the ground "
+            "(y = 0; must be >= 0)",
+        )
+    if state.chute_position is not None and state.chute_position[1] < 0:
+        raise _error(
+            path,
+            f"{fields['chute_height']}: canopy height {state.chute_position[1]:g} m is below "
+            "the ground (y = 0; must be >= 0)",
+        )
+    speed = float(np.linalg.norm(state.uav_velocity))
+    if not speed <= SPEED_MAX:
+        raise _error(
+            path,
+            f"{fields['velocity']}: speed {speed:g} m/s is above {SPEED_MAX:g} m/s (the speed "
+            "of sound at sea level: no UAV under a canopy is that fast)",
+        )
+    for key, rate in (
+        ("angular_rate", state.uav_angular_rate),
+        ("chute_angular_rate", state.chute_angular_rate),
+        ("bearing_rate", [state.bearing_rate]),
+    ):
+        if rate is None:
+            continue
+        magnitude = float(np.linalg.norm(rate))
+        if not magnitude <= ANGULAR_RATE_MAX:
+            raise _error(
+                path,
+                f"{fields[key]}: angular rate {magnitude:g} deg/s is above "
+                f"{ANGULAR_RATE_MAX:g} deg/s (ten revolutions a second)",
+            )
+    if state.modal_qdot is not None:
+        for i, qd in enumerate(state.modal_qdot):
+            if not abs(qd) <= SPEED_MAX:
+                name = fields["modal_qdot"].format(i=i, n=i + 1)
+                raise _error(
+                    path,
+                    f"{name}: modal rate {qd:g} m/s is above {SPEED_MAX:g} m/s in magnitude",
+                )
 
 
 def load_inflated_state(path: str | Path) -> InflatedState:
@@ -233,7 +364,8 @@ def load_inflated_state(path: str | Path) -> InflatedState:
         "rate"}, "modes": {"q", "qdot"}}`` (only ``uav`` is required).  ``.csv``: a
         header row with the columns of :data:`INFLATED_STATE_CSV_COLUMNS` (required) and
         ``chute_x..z``, ``chute_wx..wz``, ``bearing_angle, bearing_rate``, ``q1..q6``,
-        ``qd1..qd6`` (optional groups); with several data rows the last is the hand-off.
+        ``qd1..qd6`` (optional groups); with several data rows the last is the hand-off,
+        and every row must have one value per column, numbers only, at increasing times.
         Units: m, m/s, deg (``pitch, yaw, roll`` of the output chart), deg/s (UAV rates
         in body axes, canopy rates in ground axes).
 
@@ -244,8 +376,20 @@ def load_inflated_state(path: str | Path) -> InflatedState:
     Raises
     ------
     airdropsim.scenario.errors.ScenarioError
-        One line naming the file and the field, for a missing file, a malformed file, a
-        missing or unknown field, a wrong length or a non-finite number.
+        One line naming the file and the field (and the line of a CSV), for a missing
+        file, a malformed file, a key given twice in a JSON object, a missing or unknown
+        field, a wrong length, a non-finite number, a CSV row with the wrong number of
+        values or a time not after the previous row's, or a physically impossible state:
+
+        * the UAV (``uav.position[1]``, ``uav_y``) or the canopy below the ground
+          (``y < 0``; ``y = 0`` is the ground of the ground frame);
+        * a UAV speed above :data:`SPEED_MAX` = 340 m/s, the speed of sound at sea level:
+          more than twice the fastest deployment the scenario accepts (150 m/s; a
+          tube-launched UAV deploys at 30-50 m/s) and the limit of the incompressible
+          aerodynamics of every model, so no state under a canopy is faster, while a
+          typo (1e6 m/s) is far above it; the same bound holds for each modal rate;
+        * an angular rate (UAV, canopy, bearing) above :data:`ANGULAR_RATE_MAX` = 3600
+          deg/s, ten revolutions a second.
     """
     p = Path(path)
     if not p.exists():

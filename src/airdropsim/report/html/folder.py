@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -62,17 +63,70 @@ def _read_json(path: Path) -> Any:
         raise NotAnOutputFolder(f"{path}: not readable JSON ({err})") from None
 
 
-def read_csv_columns(path: Path) -> dict[str, list[str]]:
-    """A CSV file as columns of text cells (``#`` lines skipped)."""
+def _finite_by_design(name: str) -> bool:
+    """Whether every cell of the CSV file ``name`` is a finite number as airdropsim writes
+    it: ``trajectory.csv`` and ``compare``'s ``trajectory_MODEL.csv`` (written by
+    ``Trajectory.write_csv``, which refuses a non-finite value).  The others may hold
+    empty or NaN cells by design (``samples.csv``: empty cells of a failed sample;
+    ``sweep.csv``: empty cells of a missing value; ``predictions.csv``: NaN until a window
+    fills, and text columns), so their cells are kept as text, unchecked."""
+    return name == "trajectory.csv" or (name.startswith("trajectory_") and name.endswith(".csv"))
+
+
+def _finite_cell(path: Path, line: int, name: str, text: str) -> None:
+    """Refuse a cell that is not a finite number (one line: file, line and column)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise NotAnOutputFolder(
+            f"{path}: line {line}, column {name!r}: {text!r} is not a finite number "
+            f"(airdropsim writes only finite numbers in {path.name})"
+        )
+
+
+def read_csv_columns(path: Path, *, finite: bool | None = None) -> dict[str, list[str]]:
+    """A CSV file as columns of text cells (``#`` lines and empty lines skipped).
+
+    Every row must have as many cells as the header (a row cut short, e.g. a file
+    truncated mid-row, is refused by file and line).  With ``finite`` (default: for the
+    files airdropsim writes finite, :func:`_finite_by_design`) every cell must be a
+    finite number.
+
+    Raises
+    ------
+    NotAnOutputFolder
+        If the file cannot be read as UTF-8 CSV, is empty, has a ragged row or (with
+        ``finite``) a cell that is not a finite number; one line naming file and line.
+    """
+    if finite is None:
+        finite = _finite_by_design(path.name)
+    header: list[str] | None = None
+    body: list[list[str]] = []
     try:
         with path.open(newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and not r[0].startswith("#")]
-    except (OSError, UnicodeDecodeError) as err:
+            reader = csv.reader(fh)
+            for r in reader:
+                if not r or r[0].startswith("#"):
+                    continue
+                if header is None:
+                    header = r
+                    continue
+                if len(r) != len(header):
+                    raise NotAnOutputFolder(
+                        f"{path}: line {reader.line_num}: {len(r)} fields, the header has "
+                        f"{len(header)} (a row cut short or a damaged file)"
+                    )
+                if finite:
+                    for name, text in zip(header, r, strict=True):
+                        _finite_cell(path, reader.line_num, name, text)
+                body.append(r)
+    except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise NotAnOutputFolder(f"{path}: not a readable CSV file ({err})") from None
-    if not rows:
+    if header is None:
         raise NotAnOutputFolder(f"{path}: empty CSV file")
-    header, body = rows[0], rows[1:]
-    return {name: [r[j] if j < len(r) else "" for r in body] for j, name in enumerate(header)}
+    return {name: [r[j] for r in body] for j, name in enumerate(header)}
 
 
 def _kind(path: Path) -> str:
@@ -89,8 +143,12 @@ def _kind(path: Path) -> str:
     if (path / "sweep.csv").is_file():
         return "sweep"
     if (path / "trajectory.csv").is_file() and (path / "summary.json").is_file():
-        with (path / "trajectory.csv").open(encoding="utf-8") as fh:
-            header = fh.readline().strip().split(",")
+        traj = path / "trajectory.csv"
+        try:
+            with traj.open(encoding="utf-8") as fh:
+                header = fh.readline().strip().split(",")
+        except (OSError, UnicodeDecodeError) as err:
+            raise NotAnOutputFolder(f"{traj}: not a readable CSV file ({err})") from None
         return "mission" if "phase" in header else "simulate"
     raise NotAnOutputFolder(
         f"{path}: not an airdropsim output folder (none of trajectory.csv with summary.json, "

@@ -21,9 +21,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from airdropsim.scenario.annotated_csv import ReferenceDataError, read_annotated_csv
+import numpy as np
+
+from airdropsim.scenario.annotated_csv import (
+    AnnotatedTable,
+    ReferenceDataError,
+    read_annotated_csv,
+)
 from airdropsim.scenario.errors import ScenarioError
-from airdropsim.scenario.profiles.data import WindProfile, uv_from_speed_direction
+from airdropsim.scenario.profiles.data import (
+    MAX_PROFILE_WIND,
+    WindProfile,
+    uv_from_speed_direction,
+)
 
 __all__ = ["PROFILE_ALIASES", "PROFILE_QUANTITIES", "read_csv_profile"]
 
@@ -57,6 +67,27 @@ PROFILE_ALIASES = {
     "p": "pressure",
     "pres": "pressure",
 }
+
+
+def _check_speeds(table: AnnotatedTable, speed: np.ndarray, columns: tuple[str, ...]) -> None:
+    """Every level's horizontal wind speed (m/s) in ``[0, MAX_PROFILE_WIND]``, refused by
+    file, line and column(s) in one line (``WindProfile`` checks it again, by level, for
+    every format)."""
+    bad = (speed < 0) | (speed > MAX_PROFILE_WIND)
+    if bad.any():
+        r = int(np.argmax(bad))
+        cols = ", ".join(repr(table.source_columns.get(c, c)) for c in columns)
+        what = "column" if len(columns) == 1 else "columns"
+        value = float(speed[r])
+        rule = (
+            "a negative wind speed"
+            if value < 0
+            else f"wind speed {value:g} m/s, above {MAX_PROFILE_WIND:g} m/s (stronger than "
+            "any measured wind: a unit or file error)"
+        )
+        raise ScenarioError(
+            f"wind.profile: {table.path}: line {int(table.lines[r])}: {what} {cols}: {rule}"
+        )
 
 
 def read_csv_profile(path: str | Path, height_reference: str) -> tuple[WindProfile, str]:
@@ -99,11 +130,11 @@ def read_csv_profile(path: str | Path, height_reference: str) -> tuple[WindProfi
             f"(has {', '.join(polar + cartesian)})"
         )
     if len(polar) == 2:
+        _check_speeds(table, cols["speed"], ("speed",))
         u, v = uv_from_speed_direction(cols["speed"], cols["direction"])
-        if (cols["speed"] < 0).any():
-            raise ScenarioError(f"wind.profile: {src}: a negative wind speed")
     elif len(cartesian) == 2:
         u, v = cols["u"], cols["v"]
+        _check_speeds(table, np.hypot(u, v), ("u", "v"))
     else:
         have = polar or cartesian
         raise ScenarioError(

@@ -52,6 +52,12 @@ def uv_from_speed_direction(speed, direction_from_deg):
     return -s * np.sin(d), -s * np.cos(d)
 
 
+#: The strongest horizontal wind a profile level may hold, m/s: above the strongest
+#: upper-air winds measured (jet-stream cores of about 110 m/s), far below a unit or
+#: file error (a profile of every format is refused above it).
+MAX_PROFILE_WIND = 150.0
+
+
 @dataclass(frozen=True)
 class WindProfile:
     """Horizontal wind, and optionally temperature and pressure, against height.
@@ -104,6 +110,14 @@ class WindProfile:
             object.__setattr__(self, name, a)
         if n[0] == 0:
             raise ScenarioError(f"wind.profile: {self.source}: no level at or above the ground")
+        speed = np.hypot(self.u_east, self.v_north)
+        if np.any(speed > MAX_PROFILE_WIND):
+            i = int(np.argmax(speed > MAX_PROFILE_WIND))
+            raise ScenarioError(
+                f"wind.profile: {self.source}: level {i} ({self.height[i]:g} m): wind "
+                f"{speed[i]:g} m/s, above {MAX_PROFILE_WIND:g} m/s (stronger than any "
+                "measured wind: a unit or file error)"
+            )
         steps = np.diff(self.height)
         if np.any(steps <= 0):
             i = int(np.argmax(steps <= 0)) + 1

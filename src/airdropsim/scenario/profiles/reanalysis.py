@@ -20,7 +20,10 @@ the file's range, is a one-line error; so is a file with several times and no ti
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import logging
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -68,9 +71,46 @@ def _find(ds, kind: str, table: dict, variables: bool):
     return None
 
 
+#: The loggers of the GRIB decoders: cfgrib logs every message it cannot decode with its
+#: traceback (``LOG.exception("skipping corrupted Message")``), which Python's last-resort
+#: handler prints on stderr, dozens to thousands of lines before the one-line error.
+_GRIB_LOGGERS = ("cfgrib", "eccodes", "gribapi")
+
+
+@contextlib.contextmanager
+def _quiet_grib_loggers() -> Iterator[None]:
+    """Silence the GRIB decoders' loggers (and their children) while a file is opened;
+    their levels are restored afterwards.  A file that cannot be read is still reported,
+    in one line, by the ``ScenarioError`` of :func:`_open`."""
+    names = set(_GRIB_LOGGERS)
+    names.update(
+        n for n in list(logging.root.manager.loggerDict) if n.split(".")[0] in _GRIB_LOGGERS
+    )
+    saved = []
+    for name in sorted(names):
+        logger = logging.getLogger(name)
+        saved.append((logger, logger.level))
+        logger.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for logger, level in saved:
+            logger.setLevel(level)
+
+
 @functools.lru_cache(maxsize=4)
 def _open(path: str, engine: str | None, stamp: tuple[int, int]):
-    """The file's fields in memory, on canonical dimensions (cached by path and mtime)."""
+    """The file's fields in memory, on canonical dimensions (cached by path and mtime).
+
+    GRIB: with the decoders' loggers silenced (:func:`_quiet_grib_loggers`) from the
+    opening to the last decoded value (cfgrib decodes lazily)."""
+    if engine != "cfgrib":
+        return _read(path, engine)
+    with _quiet_grib_loggers():
+        return _read(path, engine)
+
+
+def _read(path: str, engine: str | None):
     import xarray as xr
 
     src = f"wind.profile: {path}"
@@ -90,7 +130,7 @@ def _open(path: str, engine: str | None, stamp: tuple[int, int]):
     except Exception as err:  # any decoder error of a bad file: one line
         raise ScenarioError(
             f"{src}: cannot read as {'GRIB' if engine == 'cfgrib' else 'netCDF'} "
-            f"({err.__class__.__name__}: {str(err).splitlines()[0][:120] if str(err) else ''})"
+            f"({_first_line(err)})"
         ) from None
     names = {k: _find(ds, k, _NAMES, True) for k in _NAMES}
     height = "z" if names["z"] else "gh"
@@ -124,9 +164,18 @@ def _open(path: str, engine: str | None, stamp: tuple[int, int]):
         latitude=ds["latitude"].astype(float),  # float32 in older files: exact weights
         longitude=ds["longitude"].astype(float),
     )
-    ds = ds.sortby("latitude").sortby("longitude").load()
+    try:
+        ds = ds.sortby("latitude").sortby("longitude").load()
+    except Exception as err:  # a message that indexed but does not decode: one line
+        raise ScenarioError(f"{src}: cannot decode the fields ({_first_line(err)})") from None
     ds.close()
     return ds, height
+
+
+def _first_line(err: Exception) -> str:
+    """``Class: first line of the message`` (at most 120 characters of it)."""
+    text = str(err)
+    return f"{err.__class__.__name__}: {text.splitlines()[0][:120] if text else ''}"
 
 
 def _dataset(path: Path, engine: str | None):
