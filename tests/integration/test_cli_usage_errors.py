@@ -133,3 +133,14 @@ def test_a_seed_without_a_sample_is_named_in_a_warning(tmp_path):
     proc = _run("simulate", "--model", "pointmass", "--seed", "5", "--out", str(tmp_path / "s"))
     assert proc.returncode == 0, proc.stderr
     assert "warning: --seed 5 is ignored without --sample" in proc.stderr
+
+
+def test_steady_wind_keys_a_profile_replaces_are_named_in_a_warning(tmp_path):
+    profile = tmp_path / "wind.csv"
+    profile.write_text("height [m AGL],speed,direction\n0,5,270\n600,7,290\n")
+    proc = _run("example", "--set", f"wind.profile={profile}", "--set", "wind.speed=8",
+                "--set", 'wind.shear="power"')  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "warning: wind.speed, wind.shear: not used with wind.profile" in proc.stderr
+    quiet = _run("example", "--set", f"wind.profile={profile}")
+    assert quiet.returncode == 0 and "warning" not in quiet.stderr

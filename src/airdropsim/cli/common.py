@@ -198,10 +198,15 @@ def guarded(func: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def scenario_from(path: Path | None, overrides: list[str] | None) -> Scenario:
-    """Load the scenario (or the reference) with ``--set`` overrides."""
+    """Load the scenario (or the reference) with ``--set`` overrides; the steady-wind
+    keys a wind profile replaces are named in a warning when they were set."""
     from airdropsim.scenario.load import load_scenario
 
-    return load_scenario(path, overrides or [])
+    s = load_scenario(path, overrides or [])
+    unused = s.wind.unused_with_profile()
+    if unused:
+        warn(f"{', '.join(unused)}: not used with wind.profile (the profile gives the wind)")
+    return s
 
 
 def check_model(name: str) -> None:

@@ -9,7 +9,7 @@ from pydantic import Field, field_validator, model_validator
 
 from airdropsim.scenario.fields import ScenarioTable, _f, parse_utc
 
-__all__ = ["Atmosphere", "Wind", "WindUncertainty"]
+__all__ = ["PROFILE_REPLACES", "Atmosphere", "Wind", "WindUncertainty"]
 
 
 class Atmosphere(ScenarioTable):
@@ -70,6 +70,17 @@ class WindUncertainty(ScenarioTable):
     draw_member: bool = _f(
         False, "-", "draw one ensemble member uniformly (ERA5/GRIB with a 'number' axis)"
     )
+
+
+#: The keys of the steady, sheared wind that a profile file replaces (``Wind``).
+PROFILE_REPLACES = (
+    "speed",
+    "from_heading",
+    "shear",
+    "shear_exponent",
+    "roughness_length",
+    "reference_height",
+)
 
 
 class Wind(ScenarioTable):
@@ -210,6 +221,14 @@ class Wind(ScenarioTable):
         if v.strip():
             parse_utc(v)
         return v.strip()
+
+    def unused_with_profile(self) -> list[str]:
+        """The steady-wind keys set away from their defaults that a ``profile`` replaces,
+        so they are not used (:data:`PROFILE_REPLACES`; empty without a profile)."""
+        if not self.profile:
+            return []
+        fields = type(self).model_fields
+        return [f"wind.{k}" for k in PROFILE_REPLACES if getattr(self, k) != fields[k].default]
 
     @model_validator(mode="after")
     def _roughness_below_reference(self) -> Wind:
