@@ -16,6 +16,7 @@ from pydantic.fields import FieldInfo
 from airdropsim.scenario.errors import ScenarioError
 
 __all__ = [
+    "INPUT_TYPE_CHECKS",
     "ScenarioTable",
     "_f",
     "check_in_range",
@@ -69,6 +70,10 @@ class ScenarioTable(BaseModel):
 
 #: The numeric fields of each table (:meth:`ScenarioTable._no_boolean_numbers`).
 _NUMERIC_FIELDS: dict[type, frozenset[str]] = {}
+
+#: The validators of every table that check the types of input values only: a chunk's
+#: draws (``scenario/sampling.py``) are floats, so its fast path need not run them.
+INPUT_TYPE_CHECKS = frozenset({"_no_boolean_numbers"})
 
 
 def check_triangle(name: str, ixx: float, iyy: float, izz: float) -> None:

@@ -46,7 +46,7 @@ from airdropsim.scenario.dispersion import (
     nominal_values,
 )
 from airdropsim.scenario.errors import ScenarioError
-from airdropsim.scenario.fields import field_bounds
+from airdropsim.scenario.fields import INPUT_TYPE_CHECKS, field_bounds
 from airdropsim.scenario.load import validate, validate_sample
 from airdropsim.scenario.schema import Scenario
 
@@ -109,7 +109,9 @@ class ChunkSampler:
     # ---------------------------------------------------------------- the spec, once
     def _table(self, node: BaseModel) -> _Table:
         table = _Table(node)
-        for dec in type(node).__pydantic_decorators__.model_validators.values():
+        for name, dec in type(node).__pydantic_decorators__.model_validators.items():
+            if name in INPUT_TYPE_CHECKS:
+                continue  # a check of the input's types: the draws are floats
             if dec.info.mode != "after":
                 self.full = True
             table.model_rules.append(_rule(dec.func, None))
