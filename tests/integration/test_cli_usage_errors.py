@@ -144,3 +144,9 @@ def test_steady_wind_keys_a_profile_replaces_are_named_in_a_warning(tmp_path):
     assert "warning: wind.speed, wind.shear: not used with wind.profile" in proc.stderr
     quiet = _run("example", "--set", f"wind.profile={profile}")
     assert quiet.returncode == 0 and "warning" not in quiet.stderr
+
+
+def test_an_empty_out_folder_name_is_refused(tmp_path):
+    # Path("") is the current folder: the run wrote there although no folder was named
+    _one_line_error(_run("simulate", "--out", "", cwd=tmp_path), "--out", "empty folder name")
+    assert not any(tmp_path.iterdir())

@@ -82,9 +82,19 @@ SetOpt = Annotated[
 ]
 
 
+def _out_path(text: str) -> Path:
+    """``--out DIR`` as given: an empty name is refused (``Path('')`` is the current
+    folder, which the user did not name)."""
+    if not str(text).strip():
+        fail("--out: an empty folder name (give a folder, e.g. --out .)", EXIT_BAD_INPUT)
+    return Path(text)
+
+
 def out_option(help_text: str = "output directory") -> Any:
     """The ``--out DIR`` option: checked before any work (:func:`_check_out`)."""
-    return typer.Option("--out", metavar="DIR", help=help_text, callback=_check_out)
+    return typer.Option(
+        "--out", metavar="DIR", help=help_text, parser=_out_path, callback=_check_out
+    )
 
 
 OutOpt = Annotated[Path, out_option()]
