@@ -150,3 +150,26 @@ def test_an_empty_out_folder_name_is_refused(tmp_path):
     # Path("") is the current folder: the run wrote there although no folder was named
     _one_line_error(_run("simulate", "--out", "", cwd=tmp_path), "--out", "empty folder name")
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("args", [[], ["study"]])
+def test_no_command_prints_the_help_not_an_error(args):
+    proc = _run(*args)
+    assert proc.returncode == 2 and "error:" not in proc.stderr
+    assert "Usage: airdropsim" in proc.stdout + proc.stderr
+    assert "\\n" not in proc.stdout + proc.stderr  # not squeezed onto one line
+
+
+def test_a_large_non_ascii_file_is_refused_for_its_size(tmp_path):
+    big = tmp_path / "big.toml"
+    big.write_text("# é\n" * 1_500_000, encoding="utf-8")  # 7.5 MB
+    _one_line_error(_run("example", str(big)), "larger than 4 MiB")
+
+
+def test_the_profile_surface_layer_keys_are_not_called_unused(tmp_path):
+    profile = tmp_path / "wind.csv"
+    profile.write_text("height [m AGL],speed,direction\n10,5,270\n600,7,290\n")
+    proc = _run("example", "--set", f"wind.profile={profile}", "--set",
+                'wind.profile_surface="power"', "--set", "wind.shear_exponent=0.25")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "warning" not in proc.stderr

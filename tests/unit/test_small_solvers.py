@@ -49,6 +49,16 @@ def test_a_singular_system_gives_nan():
     assert np.all(np.isnan(x))
 
 
+def _start(p, speed, height, env):
+    """The trim's own start (the linear lift and pitching-moment estimate), written out."""
+    aero = p[FT.FP_AERO : FT.FP_AERO + FT.A.N_AERO]
+    rho = float(FT.air_density(env, height))
+    cl = p[FT.FP_MASS] * p[FT.FP_GRAVITY] / (0.5 * rho * speed**2 * aero[FT.A.A_S])
+    alpha0 = (cl - aero[FT.A.A_CL0]) / aero[FT.A.A_CLA]
+    de0 = -(aero[FT.A.A_CM0] + aero[FT.A.A_CMA] * alpha0) / aero[FT.A.A_CMDE]
+    return np.array([alpha0, 0.0, 0.0, de0, 0.0, 0.7])
+
+
 @pytest.mark.parametrize(
     ("mass", "speed", "height"),
     [(5.85, 22.0, 400.0), (4.6, 18.0, 0.0), (7.5, 24.0, 1500.0), (6.2, 26.0, 800.0)],
@@ -65,8 +75,30 @@ def test_newton_trim_agrees_with_minpack_hybr(mass, speed, height):
         return out
 
     x = np.array([tr.pitch, tr.yaw, tr.roll, tr.delta_e, tr.delta_a, tr.throttle])
-    x0 = x + np.array([0.02, 0.0, 0.0, -0.01, 0.0, 0.05])  # hybr from nearby
-    ref = root(residual, x0, method="hybr", options={"xtol": 1e-13})
+    ref = root(residual, _start(p, speed, height, env), method="hybr", options={"xtol": 1e-13})
     assert ref.success
     # both solve the same equations to round-off: 1e-10 rad or throttle units (seen 1e-14)
     np.testing.assert_allclose(x, ref.x, rtol=0, atol=1e-10)
+
+
+def test_a_trim_that_fails_near_the_stall_leaves_the_default_throttle():
+    # 7.54 kg at 1.5 km and 15.5 m/s: Newton meets a singular Jacobian (the rotor stops
+    # at a negative throttle) and MINPACK does not solve it either; the speed loop's
+    # feed-forward must not take the failed iterate (it became 0, idle, before)
+    from airdropsim.models import flight as F
+    from airdropsim.physics import control as C
+
+    s = reference_scenario(
+        ["uav.mass=7.54", "deployment.altitude=1510", "flight.control.cruise_speed=15.5"]
+    )
+    p = pack_flight_params(s, trim=False)
+    tr = FT.trim_level_flight(p, 15.5, 1510.0)
+    assert not tr.converged and not tr.residual < FT.TRIM_RESIDUAL
+    assert pack_flight_params(s)[F.FP_CTRL + C.K_THR_TRIM] == p[F.FP_CTRL + C.K_THR_TRIM]
+    # next to it the trim is solved, needing more than full power: full throttle
+    s16 = reference_scenario(
+        ["uav.mass=7.54", "deployment.altitude=1510", "flight.control.cruise_speed=16"]
+    )
+    tr16 = FT.trim_level_flight(pack_flight_params(s16, trim=False), 16.0, 1510.0)
+    assert tr16.residual < FT.TRIM_RESIDUAL and tr16.throttle > 1.0
+    assert pack_flight_params(s16)[F.FP_CTRL + C.K_THR_TRIM] == 1.0

@@ -546,6 +546,9 @@ def run() -> None:
     try:
         code = app(prog_name="airdropsim", standalone_mode=False)
     except Exception as err:
+        if type(err).__name__ == "NoArgsIsHelpError":  # no command given: the help
+            err.show()
+            sys.exit(err.exit_code)
         if type(err).__name__ == "Abort":  # Ctrl-C or end of input at a prompt
             common.err_console.print("aborted", markup=False, highlight=False)
             sys.exit(1)

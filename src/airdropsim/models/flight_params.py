@@ -40,7 +40,7 @@ from airdropsim.models.flight import (
     FP_T_RELEASE,
     N_FLIGHT_PARAMS,
 )
-from airdropsim.models.flight_trim import trim_level_flight
+from airdropsim.models.flight_trim import TRIM_RESIDUAL, trim_level_flight
 from airdropsim.physics import control as C
 from airdropsim.physics import uav_flight as A
 from airdropsim.physics.environment import calm_environment
@@ -234,7 +234,8 @@ def pack_flight_params(
     if trim and scenario.atmosphere.model != "vacuum":
         air = calm_environment(ground_elevation=scenario.atmosphere.ground_elevation)
         tr = trim_level_flight(p, fl.control.cruise_speed, max(height, 0.0), air)
-        if np.isfinite(tr.throttle):
+        if np.isfinite(tr.throttle) and tr.residual < TRIM_RESIDUAL:  # solved (the throttle may
+            # lie outside [0, 1]: the cruise needs more than full power, or less than none)
             p[FP_CTRL + C.K_THR_TRIM] = min(max(tr.throttle, 0.0), 1.0)
     return p
 

@@ -146,6 +146,8 @@ def _trim_residual(x, p, speed, height, env, out):
 #: (relative to 1 + the largest unknown), and its most iterations.
 TRIM_XTOL = 1e-12
 TRIM_MAX_ITER = 50
+#: The largest residual acceleration of a solved trim, m/s^2 or rad/s^2.
+TRIM_RESIDUAL = 1e-8
 
 
 @numba.njit(cache=True, nogil=True)
@@ -154,9 +156,11 @@ def _newton_trim(x, p, speed, height, env, xtol, max_iter):
 
     The Jacobian by forward differences (step ``1e-7 (1 + |x_j|)``), the step by
     :func:`~airdropsim.models.linalg.solve_pivoted_into`, halved while it does not lower
-    the largest residual (at most 30 times).  Stops when a step is below ``xtol`` (1 +
-    the largest ``|x|``), after ``max_iter`` iterations, or on a singular Jacobian.
-    Returns the largest ``|residual|`` left (NaN when the Jacobian was singular).
+    the largest residual (at most 30 times); only a step that lowers it is taken, so
+    ``x`` is always the best iterate.  Stops when a step is below ``xtol`` (1 + the
+    largest ``|x|``), when no step lowers the residual, after ``max_iter`` iterations,
+    or on a singular Jacobian.  Returns the largest ``|residual|`` left (NaN when the
+    Jacobian was singular).
 
     References
     ----------
@@ -187,13 +191,17 @@ def _newton_trim(x, p, speed, height, env, xtol, max_iter):
         if not np.all(np.isfinite(step)):
             return math.nan
         scale = 1.0
+        lowered = False
         for _ in range(30):
             for k in range(n):
                 x_try[k] = x[k] - scale * step[k]
             _trim_residual(x_try, p, speed, height, env, r_try)
             if np.max(np.abs(r_try)) < worst:
+                lowered = True
                 break
             scale *= 0.5
+        if not lowered:
+            break  # no step along the Newton direction lowers it: x is the best iterate
         moved = 0.0
         size = 0.0
         for k in range(n):
@@ -205,6 +213,24 @@ def _newton_trim(x, p, speed, height, env, xtol, max_iter):
         if moved <= xtol * (1.0 + size):
             break
     return worst
+
+
+def _trim_by_minpack(x0, p, speed, height, env, x_newton, res_newton):
+    """The trim by scipy's MINPACK ``hybr`` (trust region) from ``x0``, where Newton's
+    method did not solve it (a singular Jacobian near the stall, or no step lowering
+    the residual): the better of the two, as ``(x, residual)``."""
+    from scipy.optimize import root
+
+    def residual(x):
+        out = np.empty(6)
+        _trim_residual(x, p, speed, height, env, out)
+        return out
+
+    sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
+    res = float(np.max(np.abs(residual(sol.x))))
+    if np.isfinite(res) and not res >= res_newton:  # a NaN Newton residual loses
+        return sol.x, res
+    return x_newton, res_newton
 
 
 def _trim_state(p, x, speed, height):
@@ -225,7 +251,8 @@ def trim_level_flight(
     deflections and the throttle; equations: the six body accelerations vanish with
     zero body rates (the propeller torque needs a little aileron and bank).  Solved by
     Newton's method in one compiled call (:func:`_newton_trim`) from the linear
-    lift and pitching-moment estimate.
+    lift and pitching-moment estimate; where that does not solve it (near the stall),
+    by scipy's MINPACK ``hybr`` from the same estimate (:func:`_trim_by_minpack`).
     """
     p = np.ascontiguousarray(p, dtype=np.float64)
     speed = float(speed)
@@ -242,6 +269,8 @@ def trim_level_flight(
 
     x = x0.copy()
     res = float(_newton_trim(x, p, speed, height, env, TRIM_XTOL, TRIM_MAX_ITER))
+    if not res < TRIM_RESIDUAL:
+        x, res = _trim_by_minpack(x0, p, speed, height, env, x, res)
     q = _open_loop(p, x[3], x[4], x[5])
     y = _trim_state(q, x, speed, height)
     diag = np.empty((1, N_DIAG))
@@ -262,7 +291,7 @@ def trim_level_flight(
         state=y,
         params=q,
         residual=res,
-        converged=bool(res < 1e-8 and 0.0 <= x[5] <= 1.0),
+        converged=bool(res < TRIM_RESIDUAL and 0.0 <= x[5] <= 1.0),
     )
 
 

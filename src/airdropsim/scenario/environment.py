@@ -72,15 +72,11 @@ class WindUncertainty(ScenarioTable):
     )
 
 
-#: The keys of the steady, sheared wind that a profile file replaces (``Wind``).
-PROFILE_REPLACES = (
-    "speed",
-    "from_heading",
-    "shear",
-    "shear_exponent",
-    "roughness_length",
-    "reference_height",
-)
+#: The keys of the steady, sheared wind that a profile file replaces (``Wind``;
+#: ``models.air.wind_params`` packs the steady speed as 0).  ``shear_exponent`` and
+#: ``roughness_length`` are not among them: the profile's surface layer below its lowest
+#: level reads them (``profile_surface``, ``models/weather.py``).
+PROFILE_REPLACES = ("speed", "from_heading", "shear", "reference_height")
 
 
 class Wind(ScenarioTable):

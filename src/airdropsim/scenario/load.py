@@ -133,14 +133,17 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] | None = 
     try:
         with p.open("rb") as f:  # a file, or a pipe (process substitution)
             raw = f.read(MAX_SCENARIO_BYTES + 1)
-        text = raw.decode("utf-8")
-    except (OSError, UnicodeDecodeError) as err:
+    except OSError as err:
         raise ScenarioError(f"{p}: cannot read ({err.__class__.__name__})") from None
     if len(raw) > MAX_SCENARIO_BYTES:
         raise ScenarioError(
             f"{p}: larger than {MAX_SCENARIO_BYTES // 2**20} MiB, not a scenario file "
             "(a scenario is a few kB)"
         )
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ScenarioError(f"{p}: cannot read ({err.__class__.__name__})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -228,6 +231,8 @@ def example_toml(scenario: Scenario | None = None) -> str:
     scenario = scenario or Scenario()
     u, d = scenario.uav, scenario.deployment
     system = u.mass + scenario.bearing.mass + scenario.parachute.mass
+    ref = Scenario()
+    ref_system = ref.uav.mass + ref.bearing.mass + ref.parachute.mass
     lines = [
         "# airdropsim scenario (docs/model.md; sources in each comment).",
         f"# A {u.mass:g} kg tube-launched folding-wing UAV, {u.length:g} m x {u.diameter:g} m,"
@@ -235,7 +240,8 @@ def example_toml(scenario: Scenario | None = None) -> str:
         f"# ejected at {d.horizontal_speed:g} m/s along track and {d.descent_rate:g} m/s"
         f" downward from {d.altitude:g} m above ground;",
         f"# system mass (UAV, bearing, canopy) {system:g} kg.",
-        "# On the reference vehicle (6.01 kg) the 1.2 m and 0.6 m canopies descend at ~10",
+        f"# On the reference vehicle ({ref_system:g} kg) the 1.2 m and 0.6 m"
+        " canopies descend at ~10",
         "# and ~20 m/s, the edges of the paper's release window (docs/model.md, section 16).",
         "# Units in brackets; a file needs only the keys that differ from these.",
     ]
