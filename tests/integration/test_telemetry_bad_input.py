@@ -220,13 +220,18 @@ def test_tlog_with_bytes_that_are_no_frame_is_refused(tmp_path):
         read_tlog(bad)
 
 
-def test_tlog_cut_inside_a_frame_is_refused(tmp_path):
+def test_tlog_cut_inside_a_frame_is_read_to_its_last_frame_with_a_warning(tmp_path):
+    # a log ends inside a record when the power goes at impact: the partial record is
+    # dropped and said so (it was dropped silently at first, then the log was refused)
     raw = _tlog(tmp_path).read_bytes()
     bad = tmp_path / "cut.tlog"
     bad.write_bytes(raw[:-7])
     last = _records(raw)[-1][0]
     proc = run("estimates", str(bad), "--out", "o", cwd=tmp_path)
-    assert_one_line_error(proc, f"{bad}: byte {last}: the log ends inside a record")
+    assert proc.returncode == 0, proc.stderr
+    assert f"warning: {bad}: the log ends inside a record" in proc.stderr
+    assert f"byte {last}), were dropped" in proc.stderr
+    assert (tmp_path / "o" / "estimates.csv").exists()
 
 
 def test_whole_tlog_still_reads(tmp_path):
@@ -266,7 +271,7 @@ def test_ulog_with_a_negative_sigma_is_refused(tmp_path):
     assert "cannot be negative" in proc.stderr and not (tmp_path / "o").exists()
 
 
-def test_ulog_cut_in_the_middle_is_refused(tmp_path):
+def test_ulog_cut_in_the_middle_is_read_to_its_last_message_with_a_warning(tmp_path):
     raw = _ulog(tmp_path / "good.ulg").read_bytes()
     assert len(read_ulog(tmp_path / "good.ulg")) == 30
     # walk the messages (uint16 size, uint8 type, payload) to cut one in half
@@ -278,9 +283,11 @@ def test_ulog_cut_in_the_middle_is_refused(tmp_path):
     bad = tmp_path / "cut.ulg"
     bad.write_bytes(raw[: cut_at + 7])
     proc = run("estimates", str(bad), "--out", "o", cwd=tmp_path)
-    # was: read with fewer estimates, exit 0
-    assert_one_line_error(proc, f"{bad}: byte {cut_at}: the log ends inside a message")
-    assert "truncated" in proc.stderr and not (tmp_path / "o").exists()
+    # was: read with fewer estimates and no word, exit 0
+    assert proc.returncode == 0, proc.stderr
+    assert f"warning: {bad}: the log ends inside a message" in proc.stderr
+    assert f"(byte {cut_at}), were dropped" in proc.stderr
+    assert 0 < len(read_ulog(bad)) < 30
 
 
 # ------------------------------------------------------- 6-8. options checked before work

@@ -127,7 +127,10 @@ def read_any(source: Path, frame: TelemetryFrame) -> EstimateSeries:
     reader = readers.get(source.suffix.lower())
     if reader is None:
         raise InputError(f"{source}: unknown telemetry format (known: {', '.join(readers)})")
-    return reader(source, frame)
+    series = reader(source, frame)
+    for line in series.warnings:
+        warn(line)
+    return series
 
 
 @app.command()

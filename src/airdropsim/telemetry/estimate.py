@@ -156,6 +156,9 @@ class EstimateSeries:
     rate_sigma: np.ndarray | None = None
     source: str = "<memory>"
     notes: list[str] = field(default_factory=list)
+    #: What the reader left out and the user should hear about (one line each), e.g. the
+    #: record a log ends inside; the CLI prints them as warnings.
+    warnings: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.t = np.asarray(self.t, dtype=float).reshape(-1)

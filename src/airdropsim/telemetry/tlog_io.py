@@ -62,9 +62,10 @@ def read_tlog(
     ------
     TelemetryError
         The file is missing or unreadable; a frame is damaged (a bad checksum or bytes that
-        are no frame: pymavlink's ``BAD_DATA``, named by message number and byte offset)
-        or cut short at the end; a message is bad (``mavlink_codec``); or the log yields
-        no estimate.
+        are no frame: pymavlink's ``BAD_DATA``, named by message number and byte offset);
+        a message is bad (``mavlink_codec``); or the log yields no estimate.  A log cut
+        short inside its last record (power lost at impact) is read to its last whole
+        frame, and the series' ``warnings`` say what was dropped.
     """
     p = Path(path)
     if not p.is_file():
@@ -95,10 +96,13 @@ def read_tlog(
     finally:
         conn.close()
     size = p.stat().st_size
+    # a log that ends inside a record (power lost at impact, a copy cut short): the
+    # partial record is dropped and said so; a damaged record inside is refused above
+    tail = None
     if end < size and asm.n_messages:
-        raise TelemetryError(
-            f"{p}: byte {end}: the log ends inside a record ({size - end} byte(s) after the "
-            f"last whole MAVLink frame, message {asm.n_messages}): a truncated log is refused"
+        tail = (
+            f"{p}: the log ends inside a record: the last {size - end} byte(s), after the "
+            f"last whole MAVLink frame (message {asm.n_messages}, byte {end}), were dropped"
         )
     if not estimates:
         found = "no position message" if asm.position_type is None else "no usable position"
@@ -108,4 +112,6 @@ def read_tlog(
         )
     series = EstimateSeries.from_estimates(estimates, source=str(p))
     series.notes.append(f"position from {asm.position_type}, attitude from {asm.attitude_type}")
+    if tail is not None:
+        series.warnings.append(tail)
     return series

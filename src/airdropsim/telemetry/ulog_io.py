@@ -14,9 +14,10 @@ Topics (PX4 uORB messages; timestamps in microseconds since boot):
 
 Each estimate takes the latest attitude and rate samples at or before its time, no older
 than ``max_age``, and so does the position from ``vehicle_global_position``.  A log is
-used whole or refused with one line (:class:`TelemetryError`): a file pyulog finds corrupt
-or one that ends inside a message (truncated), a missing topic or field, NaN, a negative
-uncertainty, time not increasing, no sample recent enough.
+used whole or refused with one line (:class:`TelemetryError`): a file pyulog finds corrupt,
+a missing topic or field, NaN, a negative uncertainty, time not increasing, no sample
+recent enough.  A log that ends inside a message (power lost at impact) is read to its
+last whole message, and the series' ``warnings`` say what was dropped.
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def read_ulog(
     Raises
     ------
     TelemetryError
-        Unreadable, corrupt or truncated file, missing topic or field, NaN, a negative
+        Unreadable or corrupt file, missing topic or field, NaN, a negative
         uncertainty, time not increasing, stale samples.
     """
     from pyulog import ULog
@@ -136,11 +137,12 @@ def read_ulog(
             f"{src}: corrupt ULog file (pyulog found messages it could not parse and skipped "
             "bytes to recover): a damaged log is refused whole"
         )
-    cut = _cut_at(p, ulog)
+    cut = _cut_at(p, ulog)  # a log that ends inside a message: the partial one is dropped
+    tail = None
     if cut is not None:
-        raise TelemetryError(
-            f"{src}: byte {cut}: the log ends inside a message ({p.stat().st_size - cut} "
-            "byte(s) after the last whole message): a truncated log is refused"
+        tail = (
+            f"{src}: the log ends inside a message: the last {p.stat().st_size - cut} "
+            f"byte(s), after the last whole message (byte {cut}), were dropped"
         )
     local = _topic(ulog, "vehicle_local_position", src, required=True)
     att = _topic(ulog, "vehicle_attitude", src, required=True)
@@ -192,4 +194,6 @@ def read_ulog(
             i = int(np.flatnonzero(bad)[0])
             raise TelemetryError(f"{src}: estimate at t = {t[i]:.6g} s: {name} is not finite")
     series.notes.append(f"EKF origin {ref}; {len(t)} vehicle_local_position samples")
+    if tail is not None:
+        series.warnings.append(tail)
     return series
