@@ -152,7 +152,7 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] | None = 
 
 
 #: TOML's escapes in a basic string (TOML 1.0, "String"); other control characters are
-#: written as ``\\uXXXX``.
+#: written as a ``\\u`` escape of their four hex digits (:func:`_toml_string`).
 _TOML_ESCAPES = {
     '"': '\\"',
     "\\": "\\\\",
