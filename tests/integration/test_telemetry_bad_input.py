@@ -241,8 +241,9 @@ def test_whole_tlog_still_reads(tmp_path):
 # ------------------------------------- 5. a ULog: negative sigma, a file cut in the middle
 
 
-def _ulog(path: Path, eph=None) -> Path:
-    """A ULog of the four topics the reader uses, 30 samples at 10 Hz."""
+def _ulog(path: Path, eph=None, ref=(0.0, 0.0, 0.0), extra=None) -> Path:
+    """A ULog of the four topics the reader uses, 30 samples at 10 Hz (EKF origin
+    ``ref``), with the ``extra`` topics."""
     s = series()
     us = [int(1_000_000 + round(t * 1e6)) for t in s.t]
     eph = [2.0] * len(us) if eph is None else eph
@@ -250,13 +251,14 @@ def _ulog(path: Path, eph=None) -> Path:
     local_fields += [("double", "ref_lat"), ("double", "ref_lon"), ("float", "ref_alt")]
     local_fields += [("float", k) for k in ("eph", "epv", "evh", "evv")]
     local = [
-        (u, p[0], p[2], -p[1], v[0], v[2], -v[1], 0.0, 0.0, 0.0, e, 3.0, 0.1, 0.1)
+        (u, p[0], p[2], -p[1], v[0], v[2], -v[1], *ref, e, 3.0, 0.1, 0.1)
         for u, p, v, e in zip(us, s.position, s.velocity, eph, strict=True)
     ]
     topics = {
         "vehicle_attitude": ([("float[4]", "q")], [(u, 1.0, 0.0, 0.0, 0.0) for u in us]),
         "vehicle_angular_velocity": ([("float[3]", "xyz")], [(u, 0.0, 0.0, 0.0) for u in us]),
         "vehicle_local_position": (local_fields, local),
+        **(extra or {}),
     }
     return write_ulog(path, topics)
 
@@ -315,3 +317,73 @@ def test_telemetry_folder_under_a_file_is_refused_before_the_run(tmp_path):
     # was: "afile/sub: Not a directory" after the whole simulation
     assert_one_line_error(proc, "--telemetry afile/sub: afile is a file, not a directory")
     assert not (tmp_path / "s").exists()
+
+
+# ------------------------------- 9. a latitude or longitude outside its range is refused
+#
+# A damaged GLOBAL_POSITION_INT (or INT32_MAX, MAVLink's 'unknown') went through the
+# geodetic conversion unchecked: lat = 214.7 deg became a position 1,180 km along track.
+
+
+def test_tlog_with_a_latitude_out_of_range_is_refused(tmp_path):
+    from tests.integration.test_telemetry_io import _rewrite_tlog
+
+    frame = TelemetryFrame(origin=(47.39, 8.54, 420.0))
+    good = write_tlog(tmp_path / "good.tlog", series(), frame)
+    count = {"n": 0}
+
+    def damage(msg):
+        if msg.get_type() == "GLOBAL_POSITION_INT":
+            count["n"] += 1
+            if count["n"] == 12:
+                msg.lat = 2**31 - 1
+
+    only_global = _rewrite_tlog(
+        good, tmp_path / "g.tlog", keep=lambda m: m.get_type() != "LOCAL_POSITION_NED"
+    )
+    assert len(read_tlog(only_global, frame)) == 30  # undamaged, the global positions read
+    bad = _rewrite_tlog(
+        good,
+        tmp_path / "badlat.tlog",
+        keep=lambda m: m.get_type() != "LOCAL_POSITION_NED",
+        change=damage,
+    )
+    with pytest.raises(TelemetryError, match=r"field lat is 214\.7484 deg, outside -90\.\.90"):
+        read_tlog(bad, frame)
+
+
+def test_csv_with_a_latitude_out_of_range_is_refused(tmp_path):
+    rows = ["t [s],lat [deg],lon [deg],alt [m],vx [m/s],vy [m/s],vz [m/s],pitch [deg],"
+            "yaw [deg],roll [deg],wx_body [deg/s],wy_body [deg/s],wz_body [deg/s]"]  # fmt: skip
+    for i in range(5):
+        lat = 47.39 if i != 3 else 147.39
+        rows.append(f"{0.1 * i},{lat},8.54,900,3,-6,0,-80,0,0,0,0,0")
+    path = tmp_path / "geo.csv"
+    path.write_text("# origin: latitude=47.39, longitude=8.54, altitude=420\n" + "\n".join(rows))
+    proc = run("estimates", str(path), "--out", "o", cwd=tmp_path)
+    # was: read, the fourth estimate 11,100 km north of the others, exit 0
+    assert_one_line_error(proc, "latitude = 147.39 deg at t = 0.3 s is outside -90..90")
+    path.write_text("# origin: latitude=47.39, longitude=188.54, altitude=420\n" + "\n".join(rows))
+    proc = run("estimates", str(path), "--out", "o", cwd=tmp_path)
+    assert_one_line_error(proc, "'# origin:': longitude = 188.54 deg is outside -180..180")
+
+
+def test_ulog_with_a_longitude_out_of_range_is_refused(tmp_path):
+    site = (47.39, 8.54, 420.0)
+    frame = TelemetryFrame(origin=site)
+
+    def global_position(bad_row=None):
+        rows = [
+            (int(1_000_000 + round(t * 1e6)), 47.39, -500.0 if i == bad_row else 8.54, 900.0,
+             2.0, 3.0)
+            for i, t in enumerate(series().t)
+        ]  # fmt: skip
+        fields = [("double", "lat"), ("double", "lon"), ("float", "alt"), ("float", "eph")]
+        return {"vehicle_global_position": ([*fields, ("float", "epv")], rows)}
+
+    good = _ulog(tmp_path / "good.ulg", ref=site, extra=global_position())
+    assert len(read_ulog(good, frame)) == 30
+    bad = _ulog(tmp_path / "badlon.ulg", ref=site, extra=global_position(7))
+    # was: read, the eighth estimate thousands of km away (the log's time is 1 s ahead)
+    with pytest.raises(TelemetryError, match=r"lon = -500 deg at t = 1\.7 s is outside -180"):
+        read_ulog(bad, frame)

@@ -39,9 +39,11 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.integrate import quad
-from scipy.optimize import brentq
-from scipy.special import ndtri
+
+#: The scipy modules the functions here import when first called (not at import: they take
+#: about 0.5 s, which a campaign's start need not wait for; :data:`PREFETCH` lets a caller
+#: import them while it waits for something else).
+PREFETCH = ("scipy.special", "scipy.optimize", "scipy.integrate")
 
 __all__ = [
     "ellipse_probability",
@@ -65,6 +67,8 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
         raise ValueError("confidence must be in (0, 1)")
     if n == 0:
         return 0.0, 1.0
+    from scipy.special import ndtri
+
     z = float(ndtri(0.5 + 0.5 * confidence))
     p = successes / n
     z2n = z * z / n
@@ -127,6 +131,8 @@ def gaussian_radial_cdf(r: float, cov: ArrayLike) -> float:
         g = lam[1] * math.cos(t) ** 2 + lam[0] * math.sin(t) ** 2
         return 1.0 if g <= 0 else 1.0 - math.exp(-0.5 * r * r / g)
 
+    from scipy.integrate import quad
+
     value, _ = quad(integrand, 0.0, 0.5 * math.pi, epsabs=1e-13, epsrel=1e-12, limit=200)
     return value / (0.5 * math.pi)
 
@@ -138,6 +144,8 @@ def gaussian_radius(p: float, cov: ArrayLike) -> float:
         return 0.0
     hi = math.sqrt(lam[1]) * math.sqrt(-2.0 * math.log(1.0 - p)) * 1.01 + 1e-300
     lo = math.sqrt(lam[0]) * math.sqrt(-2.0 * math.log(1.0 - p)) * 0.99
+    from scipy.optimize import brentq
+
     return float(brentq(lambda r: gaussian_radial_cdf(r, cov) - p, lo, hi, xtol=1e-12))
 
 

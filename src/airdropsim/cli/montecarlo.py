@@ -35,6 +35,8 @@ from airdropsim.cli.common import (
 #: The help texts' names of ``analysis.montecarlo.ENGINES`` and ``END_POINTS`` and its
 #: default chunk size (the module is imported only when a campaign runs; a test keeps
 #: these equal to the library's).
+#: The figure's module (matplotlib: 0.4 s), imported while the campaign's workers run.
+FIGURE_MODULE = "airdropsim.report.dispersion_plot"
 ENGINE_HELP = "integrator: batch (compiled RK45) or scipy (solve_ivp, the reference)"
 END_POINT_HELP = (
     "folded_fall (the descent from the deployment state and the folded UAV's impact) or "
@@ -178,7 +180,6 @@ def _montecarlo(
         check_options,
         run_campaign,
     )
-    from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
     from airdropsim.scenario.dispersion import nominal_notes
 
     if chunk_size is None:
@@ -221,6 +222,7 @@ def _montecarlo(
                 until_ci=until_ci,
                 progress=progress,
                 notify=None if quiet else note,
+                prefetch=(FIGURE_MODULE,),
             )
     except CampaignError as err:
         raise InputError(str(err)) from None
@@ -228,6 +230,8 @@ def _montecarlo(
         stop = KeyboardInterrupt()
         stop.done, stop.total = err.done, err.total  # type: ignore[attr-defined]
         raise stop from None
+    from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
+
     paths = dict(run.paths)
     paths["figure"] = plot_dispersion(run.result, out / DEFAULT_NAME)
     sm = run.result.summary

@@ -223,26 +223,29 @@ def concat_columns(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     return {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
 
 
-def _csv_cell(v: Any) -> str:
-    if isinstance(v, float | np.floating):
-        f = float(v)
-        return "" if math.isnan(f) else repr(f)
-    if isinstance(v, np.integer):
-        return str(int(v))
-    return str(v)
+def _csv_cells(values: np.ndarray) -> list[str]:
+    """The cells of one column: floats as ``repr`` (shortest round trip), NaN empty,
+    integers and strings as ``str``."""
+    a = np.asarray(values)
+    items = a.tolist()  # Python floats, ints, bools and strs of the same values
+    if a.dtype.kind == "f":
+        cells = list(map(repr, items))
+        if np.isnan(a).any():
+            cells = ["" if v != v else c for v, c in zip(items, cells, strict=True)]
+        return cells
+    if a.dtype.kind == "O":
+        return ["" if isinstance(v, float) and v != v else str(v) for v in items]
+    return list(map(str, items))
 
 
 def write_samples_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
     """Write ``samples.csv`` (atomically): one row per sample, the columns in order."""
     path = Path(path)
     names = list(columns)
-    n = len(next(iter(columns.values()))) if columns else 0
     buf = io.StringIO(newline="")
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(names)
-    cols = [columns[k] for k in names]
-    for i in range(n):
-        w.writerow([_csv_cell(c[i]) for c in cols])
+    w.writerows(zip(*(_csv_cells(columns[k]) for k in names), strict=True))
     data = buf.getvalue().encode("utf-8")
     _atomic_write(path, lambda fh: fh.write(data))
     return path

@@ -34,6 +34,11 @@ __all__ = ["DatasetSpec", "write_dataset"]
 Variable = tuple[tuple[str, ...], np.ndarray, dict[str, Any]]
 
 
+#: The modules :func:`write_dataset` imports when first called (a caller may import them
+#: earlier, while it waits for something else).
+PREFETCH = ("h5py", "h5netcdf")
+
+
 @dataclass(frozen=True)
 class DatasetSpec:
     """The variables of one dataset, in the form ``xarray.Dataset`` takes.

@@ -47,7 +47,12 @@ from airdropsim.scenario.annotated_csv import (
     parse_number,
     read_annotated_csv,
 )
-from airdropsim.telemetry.estimate import EstimateSeries, TelemetryError, TelemetryFrame
+from airdropsim.telemetry.estimate import (
+    EstimateSeries,
+    TelemetryError,
+    TelemetryFrame,
+    check_geodetic,
+)
 
 __all__ = ["ESTIMATE_QUANTITIES", "read_estimates_csv", "write_estimates_csv"]
 
@@ -177,6 +182,7 @@ def _frame_directives(table, frame: TelemetryFrame, source: str) -> tuple[float,
             raise TelemetryError(
                 f"{source}: '# origin:' needs latitude=, longitude=, altitude= (missing {err})"
             ) from None
+        check_geodetic(*file_origin[:2], f"{source}: '# origin:'", ("latitude", "longitude"))
         if origin is None:
             origin = file_origin
     return psi, origin
@@ -229,7 +235,9 @@ def read_estimates_csv(path: str | Path, frame: TelemetryFrame | None = None) ->
                 f"{src}: geodetic positions need a geodetic [site] in the scenario or an "
                 "'# origin:' line"
             )
-        pos = np.column_stack(frames.geodetic_to_ground(*stack(pos_names).T, origin, psi))
+        geo = stack(pos_names).T
+        check_geodetic(geo[0], geo[1], src, (pos_names[0], pos_names[1]), cols["t"])
+        pos = np.column_stack(frames.geodetic_to_ground(*geo, origin, psi))
     vel_names = _pick(table, src, "velocity")
     vel = stack(vel_names)
     if vel_names[0] == "v_north":

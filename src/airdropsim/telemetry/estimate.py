@@ -18,7 +18,14 @@ import numpy as np
 
 from airdropsim.physics.rotation import dcm_to_pitch_yaw_roll, quat_to_dcm_many
 
-__all__ = ["SIGMA_NAMES", "Estimate", "EstimateSeries", "TelemetryError", "TelemetryFrame"]
+__all__ = [
+    "SIGMA_NAMES",
+    "Estimate",
+    "EstimateSeries",
+    "TelemetryError",
+    "TelemetryFrame",
+    "check_geodetic",
+]
 
 #: Names of the optional 1-sigma uncertainties: position and velocity in ground axes (m,
 #: m/s), attitude as a small rotation about the ground axes (rad), rates in body axes
@@ -55,6 +62,22 @@ class TelemetryFrame:
         site = scenario.site
         origin = (site.latitude, site.longitude, site.altitude) if site.geodetic else None
         return cls(float(scenario.deployment.track_heading), origin)
+
+
+def check_geodetic(lat, lon, source: str, names: tuple[str, str], t=None) -> None:
+    """Refuse a latitude outside [-90, 90] deg or a longitude outside [-180, 180] deg
+    (a damaged field, or INT32_MAX, MAVLink's 'unknown'), which the geodetic conversion
+    would turn into a position thousands of kilometres away; ``names``: the two fields'
+    names in the source, ``t`` (s): the rows' times, for the message."""
+    for values, name, bound in ((lat, names[0], 90.0), (lon, names[1], 180.0)):
+        a = np.atleast_1d(np.asarray(values, dtype=float))
+        bad = np.flatnonzero(~(np.abs(a) <= bound))
+        if bad.size:
+            i = int(bad[0])
+            at = "" if t is None else f" at t = {float(np.atleast_1d(t)[i]):.6g} s"
+            raise TelemetryError(
+                f"{source}: {name} = {a[i]:.7g} deg{at} is outside -{bound:g}..{bound:g}"
+            )
 
 
 def _vector(name: str, value, size: int, t: float) -> np.ndarray:

@@ -22,7 +22,8 @@ a ``GPS_GLOBAL_ORIGIN``.  The uncertainties are those of the latest ``GPS_RAW_IN
 unknown); attitude and rate uncertainties are not carried by these messages.
 
 A bad message (a non-finite field, time not increasing within its type, a position
-without a recent attitude, a zero quaternion, a geodetic position without an origin)
+without a recent attitude, a zero quaternion, a geodetic position without an origin, a
+latitude or longitude out of range)
 raises :class:`TelemetryError` in ``strict`` mode (file replay: the log is refused with
 one line naming the message) and is skipped otherwise (live stream), with a one-line
 warning the first time each kind of fault occurs and a count in ``skipped``.
@@ -170,6 +171,17 @@ class _Bad(Exception):
     """A message the assembler cannot use: (kind of fault, detail)."""
 
 
+def _geodetic(lat: float, lon: float, lat_field: str) -> tuple[float, float]:
+    """``(lat, lon)`` in degrees, refused outside [-90, 90] x [-180, 180] (a damaged field,
+    or INT32_MAX, MAVLink's 'unknown')."""
+    lon_field = "lon" if lat_field == "lat" else "longitude"
+    if not -90.0 <= lat <= 90.0:
+        raise _Bad("bad coordinate", f"field {lat_field} is {lat:.7g} deg, outside -90..90")
+    if not -180.0 <= lon <= 180.0:
+        raise _Bad("bad coordinate", f"field {lon_field} is {lon:.7g} deg, outside -180..180")
+    return lat, lon
+
+
 class EstimateAssembler:
     """Turns MAVLink messages into estimates (module docstring for the rules).
 
@@ -218,7 +230,8 @@ class EstimateAssembler:
         kind = msg.get_type()
         try:
             if kind == "GPS_GLOBAL_ORIGIN":
-                self.ekf_origin = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
+                lat, lon = _geodetic(msg.latitude * 1e-7, msg.longitude * 1e-7, "latitude")
+                self.ekf_origin = (lat, lon, msg.altitude * 1e-3)
             elif kind == "GPS_RAW_INT":
                 self._gps(msg)
             elif kind in ("ATTITUDE_QUATERNION", "ATTITUDE"):
@@ -305,7 +318,8 @@ class EstimateAssembler:
                     "no origin",
                     "GLOBAL_POSITION_INT needs a geodetic [site] or a GPS_GLOBAL_ORIGIN message",
                 )
-            lat, lon, alt = msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3
+            lat, lon = _geodetic(msg.lat * 1e-7, msg.lon * 1e-7, "lat")
+            alt = msg.alt * 1e-3
             pos = frames.geodetic_to_ground(lat, lon, alt, origin, psi)
             vn, ve, vd = msg.vx * 1e-2, msg.vy * 1e-2, msg.vz * 1e-2
         vel = frames.ned_to_ground(vn, ve, vd, psi)

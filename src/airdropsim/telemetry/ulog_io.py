@@ -31,7 +31,12 @@ from pathlib import Path
 import numpy as np
 
 from airdropsim.physics import frames
-from airdropsim.telemetry.estimate import EstimateSeries, TelemetryError, TelemetryFrame
+from airdropsim.telemetry.estimate import (
+    EstimateSeries,
+    TelemetryError,
+    TelemetryFrame,
+    check_geodetic,
+)
 
 __all__ = ["ULOG_TOPICS", "read_ulog"]
 
@@ -154,6 +159,7 @@ def read_ulog(
         glob = _topic(ulog, "vehicle_global_position", src, required=True)
         ig = _latest(glob, t, max_age, "vehicle_global_position", src)
         geo = (glob["lat"][ig], glob["lon"][ig], glob["alt"][ig])
+        check_geodetic(geo[0], geo[1], src, ("vehicle_global_position.lat", "lon"), t)
         pos = np.column_stack(frames.geodetic_to_ground(*geo, frame.origin, psi))
     else:
         pos = np.column_stack(frames.ned_to_ground(local["x"], local["y"], local["z"], psi))

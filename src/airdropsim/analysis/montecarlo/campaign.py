@@ -20,11 +20,13 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from airdropsim.analysis import dispersion_stats
 from airdropsim.analysis.dispersion_stats import wilson_interval
 from airdropsim.analysis.montecarlo.chunks import (
     Campaign,
@@ -34,6 +36,7 @@ from airdropsim.analysis.montecarlo.chunks import (
 )
 from airdropsim.analysis.montecarlo.executors import check_options, executor
 from airdropsim.analysis.montecarlo.summary import successes, summarize
+from airdropsim.results import netcdf
 from airdropsim.results.campaign import (
     CampaignResult,
     ChunkFileError,
@@ -46,6 +49,10 @@ from airdropsim.results.campaign import (
 )
 
 __all__ = ["EXIT_AFTER_CHUNKS_ENV", "CampaignInterrupted", "CampaignRun", "run_campaign"]
+
+#: Modules that the summary and the files import when first used (scipy's quadrature and
+#: root finder, h5py): imported while the workers run (:func:`_prefetch`).
+OUTPUT_MODULES = (*dispersion_stats.PREFETCH, *netcdf.PREFETCH)
 
 
 class CampaignInterrupted(Exception):  # noqa: N818 - a stop, not an error of the input
@@ -105,6 +112,7 @@ def run_campaign(
     until_ci: float | None = None,
     progress: Callable[[int, int], None] | None = None,
     notify: Callable[[str], None] | None = None,
+    prefetch: Sequence[str] = (),
 ) -> CampaignRun:
     """Run (or resume) a campaign of ``n_samples`` samples and write its files.
 
@@ -112,7 +120,9 @@ def run_campaign(
     ``montecarlo.nc`` and ``summary.json`` (the figure is the report layer's,
     ``report.dispersion_plot``).  ``progress(done, total)`` is called with sample counts;
     ``notify(line)`` with each note as it arises (a corrupt chunk rerun, the worker
-    count capped); the notes are also in :attr:`CampaignRun.notes`.
+    count capped); the notes are also in :attr:`CampaignRun.notes`.  ``prefetch``: more
+    modules (the caller's figures) to import with :data:`OUTPUT_MODULES` while the
+    workers run.
 
     Raises
     ------
@@ -138,7 +148,7 @@ def run_campaign(
     try:
         return _run(
             campaign, n_samples, out, workers, scheduler, cluster, resume, until_ci,
-            progress, say, notes, done, start_time,
+            progress, say, notes, done, start_time, (*OUTPUT_MODULES, *prefetch),
         )  # fmt: skip
     except KeyboardInterrupt:
         raise CampaignInterrupted(len(done), n_chunks) from None
@@ -160,9 +170,31 @@ def _check_chunk(path: Path, task: ChunkTask, key: str) -> tuple[dict | None, st
     return cols, ""
 
 
+def _prefetch(modules: Sequence[str]) -> threading.Thread:
+    """Import ``modules`` in a background thread; return it (to join).
+
+    Started once the chunks are submitted: the driver then only waits for them, so the
+    imports of the output stage (about 1 s: scipy's quadrature, matplotlib) run beside
+    the workers instead of before or after them.  An import that fails here fails again
+    where the module is used, with its own error.
+    """
+    import importlib
+
+    def load() -> None:
+        for name in modules:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001, S110 - reported where the module is used
+                pass
+
+    thread = threading.Thread(target=load, name="airdropsim-prefetch", daemon=True)
+    thread.start()
+    return thread
+
+
 def _run(
     campaign, n_samples, out, workers, scheduler, cluster, resume, until_ci, progress,
-    say, notes, done, start_time,
+    say, notes, done, start_time, prefetch,
 ) -> CampaignRun:  # fmt: skip
     """The body of :func:`run_campaign`; ``done`` is filled as chunks are on disk."""
     ident_path = out / "campaign.json"
@@ -240,12 +272,13 @@ def _run(
     todo = [t for t in tasks if t.number not in done]
     computed = 0
     exit_after = int(os.environ.get(EXIT_AFTER_CHUNKS_ENV, "0") or 0)
+    loaders: list[threading.Thread] = []
     if stop_at is None and todo:
         ex, capped = executor(workers, scheduler, cluster, len(todo), campaign.chunk_size)
         for line in capped:
             say(f"note: {line}")
         try:
-            for t, cols in ex.run(todo):
+            for t, cols in ex.run(todo, lambda: loaders.append(_prefetch(prefetch))):
                 meta = {
                     "number": t.number,
                     "start": t.start,
@@ -269,6 +302,8 @@ def _run(
             raise
         else:
             ex.close()
+    for loader in loaders:
+        loader.join()
     n_final = n_chunks if stop_at is None else stop_at
     parts = [done[c] for c in range(n_final)]
     cols = concat_columns(parts)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import gc
 import os
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 from airdropsim.analysis.montecarlo.chunks import CampaignError, ChunkTask, run_chunk
@@ -63,8 +63,14 @@ class _Executor(ABC):
     """Runs chunk tasks and yields ``(task, columns)`` as they finish."""
 
     @abstractmethod
-    def run(self, tasks: list[ChunkTask]) -> Iterator[tuple[ChunkTask, dict]]:
-        """Run ``tasks``; yield each with its result columns as it finishes."""
+    def run(
+        self, tasks: list[ChunkTask], started: Callable[[], None] | None = None
+    ) -> Iterator[tuple[ChunkTask, dict]]:
+        """Run ``tasks``; yield each with its result columns as it finishes.
+
+        ``started()`` is called once, when every task is submitted and the workers
+        exist (so a thread it starts is not inherited by a forked worker).
+        """
 
     def close(self) -> None:  # noqa: B027 - an optional hook; the in-process executor needs none
         """Stop: cancel pending work."""
@@ -78,7 +84,9 @@ class _InProcess(_Executor):
     def __init__(self, threads: int | None) -> None:
         self.threads = threads
 
-    def run(self, tasks):
+    def run(self, tasks, started=None):
+        if started is not None:
+            started()
         with _long_lived_frozen():
             for t in tasks:
                 yield t, run_chunk(t, self.threads)
@@ -138,11 +146,14 @@ class _Pool(_Executor):
             workers, mp_context=ctx, initializer=_worker_start, initargs=(os.getpid(),)
         )
 
-    def run(self, tasks):
+    def run(self, tasks, started=None):
         from concurrent.futures import as_completed
 
+        # with fork, the pool starts all its workers at the first submit (Python >= 3.9)
         futures = [self.pool.submit(_pool_chunk, t) for t in tasks]
         self.futures = futures
+        if started is not None:
+            started()
         for f in as_completed(futures):
             yield f.result()
 
@@ -189,11 +200,13 @@ class _Dask(_Executor):
                     "tcp://127.0.0.1:8786)"
                 ) from None
 
-    def run(self, tasks):
+    def run(self, tasks, started=None):
         from dask.distributed import as_completed
 
         futures = [self.client.submit(_pool_chunk, t, pure=False) for t in tasks]
         self.futures = futures
+        if started is not None:
+            started()
         for f in as_completed(futures):
             yield f.result()
 

@@ -126,7 +126,8 @@ def read_csv_columns(path: Path, *, finite: bool | None = None) -> dict[str, lis
         raise NotAnOutputFolder(f"{path}: not a readable CSV file ({err})") from None
     if header is None:
         raise NotAnOutputFolder(f"{path}: empty CSV file")
-    return {name: [r[j] for r in body] for j, name in enumerate(header)}
+    columns = list(zip(*body, strict=True)) if body else [() for _ in header]
+    return {name: list(cells) for name, cells in zip(header, columns, strict=True)}
 
 
 def _kind(path: Path) -> str:

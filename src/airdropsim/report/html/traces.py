@@ -39,7 +39,7 @@ PHASE_COLOURS = {
 
 def column(table: dict[str, list[str]], name: str) -> np.ndarray:
     """A CSV column as floats (empty cells as NaN)."""
-    return np.array([float(v) if v not in ("", "nan") else math.nan for v in table[name]])
+    return np.array(list(map(float, [v or "nan" for v in table[name]])), dtype=float)
 
 
 def line(x: Any, y: Any, name: str, colour: str | None = None, **extra: Any) -> dict:
