@@ -58,6 +58,7 @@ class _Clock:
 
 def profile(overrides, end_point, n, threads):
     base = reference_scenario(overrides)
+    sample_scenarios(base, 7, range(2))  # warm: the first draw imports scipy.special
     c = time.process_time()
     scenarios = sample_scenarios(base, 7, range(n))[1]
     draw_cpu = time.process_time() - c

@@ -6,6 +6,7 @@ bad-input errors need none of it.
 
 from __future__ import annotations
 
+import gc
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -542,7 +543,21 @@ def run() -> None:
     A usage error (an unknown command or option, a value of the wrong type, a missing
     argument) is one line on stderr with exit status 2, as every other bad input; in
     its standalone mode the command-line parser would print a usage block instead.
+
+    The process ends with every live object frozen out of the cyclic collector
+    (``gc.freeze``): the interpreter's last collections would otherwise visit the 10^5
+    objects of the modules and the compiled kernels, 0.2-0.3 s at the end of a
+    campaign; the files are all written and closed by then, and the exit handlers and
+    the flush of stdout and stderr still run.
     """
+    try:
+        _run()
+    finally:
+        gc.freeze()
+
+
+def _run() -> None:
+    """The body of :func:`run`."""
     try:
         code = app(prog_name="airdropsim", standalone_mode=False)
     except Exception as err:
