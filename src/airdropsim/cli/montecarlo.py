@@ -32,11 +32,11 @@ from airdropsim.cli.common import (
     write_page,
 )
 
+#: The figure's module (matplotlib: 0.4 s), imported while the campaign's workers run.
+FIGURE_MODULE = "airdropsim.report.dispersion_plot"
 #: The help texts' names of ``analysis.montecarlo.ENGINES`` and ``END_POINTS`` and its
 #: default chunk size (the module is imported only when a campaign runs; a test keeps
 #: these equal to the library's).
-#: The figure's module (matplotlib: 0.4 s), imported while the campaign's workers run.
-FIGURE_MODULE = "airdropsim.report.dispersion_plot"
 ENGINE_HELP = "integrator: batch (compiled RK45) or scipy (solve_ivp, the reference)"
 END_POINT_HELP = (
     "folded_fall (the descent from the deployment state and the folded UAV's impact) or "
