@@ -3,18 +3,27 @@
 ``run_campaign`` imports its summary's and files' modules (and the caller's ``prefetch``)
 in a thread started by the executor's ``started`` hook: once every chunk is submitted
 and, for a forked pool, every worker exists, so that no worker inherits a half-done
-import.  Real process pool, real chunks; the module to prefetch is a file written here.
+import; the thread is joined before the summary, and also when the run fails, so that
+nothing forked later inherits one either.  Real process pool, real chunks; the module to
+prefetch is a file written here.
 """
 
 from __future__ import annotations
 
 import json
+import multiprocessing
 import sys
+import threading
+
+import pytest
 
 from airdropsim.analysis import montecarlo as mc
+from airdropsim.analysis.montecarlo import campaign as campaign_module
 from airdropsim.analysis.montecarlo.chunks import ChunkTask
-from airdropsim.analysis.montecarlo.executors import executor
+from airdropsim.analysis.montecarlo.executors import _InProcess, _Pool
 from airdropsim.scenario.load import reference_scenario
+
+MODULE = "figure_module_for_test"
 
 
 def _tasks(n_chunks: int, size: int = 2) -> list[ChunkTask]:
@@ -25,14 +34,26 @@ def _tasks(n_chunks: int, size: int = 2) -> list[ChunkTask]:
     ]
 
 
+def _prefetching() -> list[threading.Thread]:
+    return [t for t in threading.enumerate() if t.name == "airdropsim-prefetch"]
+
+
+@pytest.fixture
+def figure_module(tmp_path, monkeypatch):
+    """A module no one has imported yet, on the path, whose import takes 1 s (longer
+    than the runs below take to fail), as matplotlib's does."""
+    (tmp_path / f"{MODULE}.py").write_text("import time\n\ntime.sleep(1.0)\nLOADED = True\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, MODULE, raising=False)
+    yield MODULE
+    sys.modules.pop(MODULE, None)
+
+
 def test_started_comes_once_after_the_pool_has_its_workers_before_any_result():
-    ex, _ = executor(2, None, None, n_tasks=3)
+    ex = _Pool(2)
     events: list[object] = []
     try:
-
-        def started():
-            events.append(("started", len(ex.pool._processes)))
-
+        started = lambda: events.append(("started", len(multiprocessing.active_children())))  # noqa: E731
         for task, cols in ex.run(_tasks(3), started):
             events.append(task.number)
             assert len(cols["index"]) == 2
@@ -43,18 +64,39 @@ def test_started_comes_once_after_the_pool_has_its_workers_before_any_result():
 
 
 def test_in_process_executor_calls_started_before_its_first_chunk():
-    ex, _ = executor(1, None, None, n_tasks=2)
     events = []
-    for task, _cols in ex.run(_tasks(2), lambda: events.append("started")):
+    for task, _cols in _InProcess(1).run(_tasks(2), lambda: events.append("started")):
         events.append(task.number)
     assert events == ["started", 0, 1]
 
 
-def test_run_campaign_imports_the_callers_modules_while_it_runs(tmp_path, monkeypatch):
-    (tmp_path / "figure_module_for_test.py").write_text("LOADED = True\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    assert "figure_module_for_test" not in sys.modules
+def test_the_callers_modules_are_imported_by_the_time_the_summary_is_made(
+    tmp_path, monkeypatch, figure_module
+):
+    seen = {}
+    real = campaign_module.summarize
+
+    def summarize(*args, **kwargs):
+        seen["loaded"] = figure_module in sys.modules
+        seen["threads"] = _prefetching()
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(campaign_module, "summarize", summarize)
     camp = mc.Campaign(reference_scenario(), 5, chunk_size=2)
-    mc.run_campaign(camp, 4, tmp_path / "out", workers=2, prefetch=("figure_module_for_test",))
-    assert sys.modules["figure_module_for_test"].LOADED  # imported, and the thread joined
-    sys.modules.pop("figure_module_for_test")
+    mc.run_campaign(camp, 4, tmp_path / "out", workers=2, prefetch=(figure_module,))
+    assert seen == {"loaded": True, "threads": []}  # imported here, and the thread joined
+    assert sys.modules[figure_module].LOADED
+
+
+def test_a_failing_run_joins_the_import_thread_before_it_raises(
+    tmp_path, monkeypatch, figure_module
+):
+    def broken_disk(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(campaign_module, "write_chunk", broken_disk)
+    camp = mc.Campaign(reference_scenario(), 5, chunk_size=2)
+    with pytest.raises(OSError, match="disk full"):
+        mc.run_campaign(camp, 4, tmp_path / "out", workers=2, prefetch=(figure_module,))
+    assert _prefetching() == []
+    assert figure_module in sys.modules  # the thread ran to its end

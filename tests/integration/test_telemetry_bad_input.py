@@ -385,5 +385,5 @@ def test_ulog_with_a_longitude_out_of_range_is_refused(tmp_path):
     assert len(read_ulog(good, frame)) == 30
     bad = _ulog(tmp_path / "badlon.ulg", ref=site, extra=global_position(7))
     # was: read, the eighth estimate thousands of km away (the log's time is 1 s ahead)
-    with pytest.raises(TelemetryError, match=r"lon = -500 deg at t = 1\.7 s is outside -180"):
+    with pytest.raises(TelemetryError, match=r"position\.lon = -500 deg at t = 1\.7 s is outside"):
         read_ulog(bad, frame)

@@ -223,19 +223,29 @@ def concat_columns(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     return {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
 
 
+def _csv_cell(v: Any) -> str:
+    if isinstance(v, float | np.floating):
+        f = float(v)
+        return "" if math.isnan(f) else repr(f)
+    if isinstance(v, np.integer):
+        return str(int(v))
+    return str(v)
+
+
 def _csv_cells(values: np.ndarray) -> list[str]:
-    """The cells of one column: floats as ``repr`` (shortest round trip), NaN empty,
-    integers and strings as ``str``."""
+    """The cells of one column, as :func:`_csv_cell` writes each (floats as ``repr`` of
+    the double, the shortest round trip; NaN empty; integers and strings as ``str``),
+    a whole column at once for the numeric and string kinds."""
     a = np.asarray(values)
-    items = a.tolist()  # Python floats, ints, bools and strs of the same values
     if a.dtype.kind == "f":
+        items = a.astype(np.float64, copy=False).tolist()
         cells = list(map(repr, items))
         if np.isnan(a).any():
             cells = ["" if v != v else c for v, c in zip(items, cells, strict=True)]
         return cells
     if a.dtype.kind == "O":
-        return ["" if isinstance(v, float) and v != v else str(v) for v in items]
-    return list(map(str, items))
+        return [_csv_cell(v) for v in a]
+    return list(map(str, a.tolist()))  # Python ints, bools and strs of the same values
 
 
 def write_samples_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:

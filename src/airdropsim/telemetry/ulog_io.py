@@ -159,7 +159,8 @@ def read_ulog(
         glob = _topic(ulog, "vehicle_global_position", src, required=True)
         ig = _latest(glob, t, max_age, "vehicle_global_position", src)
         geo = (glob["lat"][ig], glob["lon"][ig], glob["alt"][ig])
-        check_geodetic(geo[0], geo[1], src, ("vehicle_global_position.lat", "lon"), t)
+        names = ("vehicle_global_position.lat", "vehicle_global_position.lon")
+        check_geodetic(geo[0], geo[1], src, names, t)
         pos = np.column_stack(frames.geodetic_to_ground(*geo, frame.origin, psi))
     else:
         pos = np.column_stack(frames.ned_to_ground(local["x"], local["y"], local["z"], psi))

@@ -53,6 +53,8 @@ __all__ = ["EXIT_AFTER_CHUNKS_ENV", "CampaignInterrupted", "CampaignRun", "run_c
 #: Modules that the summary and the files import when first used (scipy's quadrature and
 #: root finder, h5py): imported while the workers run (:func:`_prefetch`).
 OUTPUT_MODULES = (*dispersion_stats.PREFETCH, *netcdf.PREFETCH)
+#: Longest wait for those imports at the end of a run, s (they take about 1 s).
+PREFETCH_JOIN_TIMEOUT = 60.0
 
 
 class CampaignInterrupted(Exception):  # noqa: N818 - a stop, not an error of the input
@@ -274,6 +276,8 @@ def _run(
     exit_after = int(os.environ.get(EXIT_AFTER_CHUNKS_ENV, "0") or 0)
     loaders: list[threading.Thread] = []
     if stop_at is None and todo:
+        import scipy.special  # noqa: F401 - the workers' draws use it: loaded before they fork
+
         ex, capped = executor(workers, scheduler, cluster, len(todo), campaign.chunk_size)
         for line in capped:
             say(f"note: {line}")
@@ -302,8 +306,9 @@ def _run(
             raise
         else:
             ex.close()
-    for loader in loaders:
-        loader.join()
+        finally:  # no import is left half done in this process, whatever forks next
+            for loader in loaders:
+                loader.join(timeout=PREFETCH_JOIN_TIMEOUT)
     n_final = n_chunks if stop_at is None else stop_at
     parts = [done[c] for c in range(n_final)]
     cols = concat_columns(parts)
