@@ -275,6 +275,7 @@ def _run(
     computed = 0
     exit_after = int(os.environ.get(EXIT_AFTER_CHUNKS_ENV, "0") or 0)
     loaders: list[threading.Thread] = []
+    writing: ChunkTask | None = None  # the chunk whose file is being written
     if stop_at is None and todo:
         import scipy.special  # noqa: F401 - the workers' draws use it: loaded before they fork
 
@@ -290,8 +291,10 @@ def _run(
                     "key": _short_key(key),
                     "columns": list(cols),
                 }
+                writing = t
                 write_chunk(chunk_path(out, t.number), cols, meta)
                 done[t.number] = cols
+                writing = None
                 computed += 1
                 if exit_after and computed >= exit_after:
                     os._exit(75)  # test hook: die as a killed run would
@@ -303,6 +306,8 @@ def _run(
                     break
         except BaseException:
             ex.abort()  # end the workers now: no process outlives the command
+            if writing is not None and chunk_path(out, writing.number).exists():
+                done[writing.number] = cols  # stopped after its file was renamed into place
             raise
         else:
             ex.close()
