@@ -56,7 +56,7 @@ def wind_params(scenario: Scenario) -> np.ndarray:
     """
     w = scenario.wind
     return pack_wind_params(
-        speed=0.0 if w.profile else w.speed,
+        speed=w.steady_speed,
         from_heading_deg=w.from_heading,
         shear_model=w.shear,
         shear_ref_height=w.reference_height,

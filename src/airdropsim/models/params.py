@@ -95,14 +95,15 @@ def ejection_dynamic_pressure(scenario: Scenario) -> float:
     """Dynamic pressure of the ejection airspeed at the ejection height, Pa (0 in vacuum).
 
     The airspeed is the deployment velocity less the steady wind (without shear); with a
-    wind profile, whose steady speed is 0 as in :func:`~airdropsim.models.air.wind_params`,
-    the deployment velocity itself (the profile's own wind is not read here).
+    wind profile, which replaces the steady wind (``Wind.steady_speed`` is 0, as the wind
+    the integrator flies), the deployment velocity itself (the profile's own wind is not
+    read here).
     """
     if scenario.atmosphere.model == "vacuum":
         return 0.0
     d, w = scenario.deployment, scenario.wind
     v = np.array([d.horizontal_speed, -d.descent_rate, d.cross_track_speed])
-    v_air = v - np.asarray(steady_wind_vector(0.0 if w.profile else w.speed, w.from_heading))
+    v_air = v - np.asarray(steady_wind_vector(w.steady_speed, w.from_heading))
     rho = float(isa_density(d.altitude + scenario.atmosphere.ground_elevation))
     return 0.5 * rho * float(v_air @ v_air)
 

@@ -218,6 +218,12 @@ class Wind(ScenarioTable):
             parse_utc(v)
         return v.strip()
 
+    @property
+    def steady_speed(self) -> float:
+        """The steady wind's speed at the reference height, m/s: ``speed``, or 0 with a
+        ``profile``, which replaces the steady wind (:data:`PROFILE_REPLACES`)."""
+        return 0.0 if self.profile else self.speed
+
     def unused_with_profile(self) -> list[str]:
         """The steady-wind keys set away from their defaults that a ``profile`` replaces,
         so they are not used (:data:`PROFILE_REPLACES`; empty without a profile)."""
