@@ -6,12 +6,17 @@ and, for a forked pool, every worker exists, so that no worker inherits a half-d
 import; the thread is joined before the summary, and also when the run fails, so that
 nothing forked later inherits one either.  Real process pool, real chunks; the module to
 prefetch is a file written here.
+
+After the workers, the caller's ``beside`` job (the CLI's figure) runs in a forked child
+while the driver writes the files: it sees the whole result, and its failure is raised
+once the files are written.
 """
 
 from __future__ import annotations
 
 import json
 import multiprocessing
+import os
 import sys
 import threading
 
@@ -100,3 +105,31 @@ def test_a_failing_run_joins_the_import_thread_before_it_raises(
         mc.run_campaign(camp, 4, tmp_path / "out", workers=2, prefetch=(figure_module,))
     assert _prefetching() == []
     assert figure_module in sys.modules  # the thread ran to its end
+
+
+def test_the_beside_job_sees_the_whole_result_in_another_process(tmp_path):
+    out = tmp_path / "out"
+
+    def job(result):
+        (tmp_path / "beside.json").write_text(
+            json.dumps({"pid": os.getpid(), "index": [int(i) for i in result.columns["index"]]})
+        )
+
+    camp = mc.Campaign(reference_scenario(), 5, chunk_size=2)
+    run = mc.run_campaign(camp, 4, out, workers=2, beside=("the test file", job))
+    seen = json.loads((tmp_path / "beside.json").read_text())
+    assert seen["index"] == [0, 1, 2, 3] == list(run.result.columns["index"])
+    assert seen["pid"] != os.getpid()
+    assert (out / "samples.csv").is_file()
+
+
+def test_a_failing_beside_job_is_raised_after_the_files_are_written(tmp_path):
+    out = tmp_path / "out"
+
+    def job(result):
+        raise ValueError("no ink left")
+
+    camp = mc.Campaign(reference_scenario(), 5, chunk_size=2)
+    with pytest.raises(RuntimeError, match="the dispersion figure failed .*no ink left"):
+        mc.run_campaign(camp, 4, out, workers=1, beside=("the dispersion figure", job))
+    assert all((out / name).is_file() for name in ("samples.csv", "montecarlo.nc"))

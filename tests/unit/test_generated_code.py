@@ -134,6 +134,23 @@ def test_rigid_kernel_equals_symbolic(rigid):
     assert worst < RTOL, f"kernel vs symbolic: {worst:.3e}; {REGENERATE}"
 
 
+def test_the_kernels_write_exact_zeros_where_the_solver_assumes_them():
+    """The generated solve leaves out the products with ``MASS_ZEROS``; the kernels must
+    write exactly 0 there (and symmetrically) at every state, and nowhere else may the
+    matrix be structurally zero without being listed (a missed zero only costs time, a
+    wrong one gives a wrong solve)."""
+    states = [(multibody_eom, s) for s in _multibody_states(103)]
+    states += [(rigid_eom, (np.zeros(1), *s)) for s in _rigid_states(104)]
+    for module, state in states:
+        mass, _ = _kernel(module, *state)
+        for i, j in module.MASS_ZEROS:
+            assert i > j
+            assert mass[i, j] == 0.0 and mass[j, i] == 0.0, (module.__name__, i, j)
+        listed = set(module.MASS_ZEROS)
+        below = [(i, j) for j in range(module.N_SPEEDS) for i in range(j + 1, module.N_SPEEDS)]
+        assert all(mass[i, j] != 0.0 for i, j in below if (i, j) not in listed)
+
+
 # --- staleness -------------------------------------------------------------------------
 
 
@@ -231,17 +248,22 @@ def test_model_dispatch_matches_the_registry():
 @pytest.mark.parametrize(("module", "n"), [(multibody_eom, 10), (rigid_eom, 6)])
 def test_the_generated_solver_is_the_generic_cholesky_to_the_bit(module, n):
     """``solve_mass`` (``codegen._cholesky_source``: the Cholesky solve unrolled at the
-    model's size) gives exactly the numbers of the generic loops of
-    ``linalg.solve_spd_into`` on 500 random symmetric positive-definite matrices of
-    condition numbers up to about 1e6, agrees with LAPACK's solve (1e-8 relative: the
-    condition number times round-off), leaves the matrix as it was, and gives NaN for a
-    matrix that is not positive definite."""
+    model's size, without the products that the mass matrix's structural zeros make
+    zero) gives exactly the numbers of the generic loops of ``linalg.solve_spd_into`` on
+    500 random symmetric positive-definite matrices with those zeros (``MASS_ZEROS``;
+    a fill-in entry of the factor left out would change them) and condition numbers up to
+    about 1e6, agrees with LAPACK's solve (1e-8 relative: the condition number times
+    round-off), leaves the matrix as it was, and gives NaN for a matrix that is not
+    positive definite."""
     from airdropsim.models.linalg import solve_spd_into
 
     rng = np.random.default_rng(17)
+    rows, cols = np.array(module.MASS_ZEROS, dtype=int).reshape(-1, 2).T
     for _ in range(500):
         a = rng.normal(size=(n, n))
-        m = a @ a.T + 10.0 ** rng.uniform(-4, 1) * np.eye(n)
+        m = a @ a.T
+        m[rows, cols] = m[cols, rows] = 0.0
+        m += (max(0.0, -np.linalg.eigvalsh(m)[0]) + 10.0 ** rng.uniform(-4, 1)) * np.eye(n)
         f = rng.normal(size=n)
         ours, ref = np.empty(n), np.empty(n)
         kept = m.copy()

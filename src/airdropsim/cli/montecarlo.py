@@ -71,6 +71,17 @@ def _progress(quiet: bool):
     )
 
 
+def _figure_job(out: Path):
+    """The dispersion figure of a campaign's result into ``out`` (drawn beside its files)."""
+
+    def draw(result) -> None:
+        from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
+
+        plot_dispersion(result, out / DEFAULT_NAME)
+
+    return draw
+
+
 @app.command()
 @guarded
 def montecarlo(
@@ -223,6 +234,7 @@ def _montecarlo(
                 progress=progress,
                 notify=None if quiet else note,
                 prefetch=(FIGURE_MODULE,),
+                beside=("the dispersion figure", _figure_job(out)),
             )
     except CampaignError as err:
         raise InputError(str(err)) from None
@@ -230,10 +242,9 @@ def _montecarlo(
         stop = KeyboardInterrupt()
         stop.done, stop.total = err.done, err.total  # type: ignore[attr-defined]
         raise stop from None
-    from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
+    from airdropsim.report.dispersion_plot import DEFAULT_NAME
 
-    paths = dict(run.paths)
-    paths["figure"] = plot_dispersion(run.result, out / DEFAULT_NAME)
+    paths = {**run.paths, "figure": out / DEFAULT_NAME}
     sm = run.result.summary
     lo, hi = sm["success_wilson_95"]
     what = "level-flight point" if sm.get("end_point") == "level_flight" else "impact"

@@ -78,7 +78,29 @@ def _kernel_source(name: str, deriv: derive.Derivation, doc: str) -> str:
     return "\n".join(lines)
 
 
-def _cholesky_source(n: int) -> str:
+def structural_zeros(matrix: sm.Matrix) -> frozenset[tuple[int, int]]:
+    """The ``(i, j)``, ``i > j``, of the lower triangle whose entry is zero whatever the
+    state and parameters (a symbolic zero of the Kane mass matrix)."""
+    n = matrix.shape[0]
+    return frozenset((i, j) for j in range(n) for i in range(j + 1, n) if matrix[i, j] == 0)
+
+
+def factor_pattern(n: int, zeros: frozenset[tuple[int, int]]) -> list[list[bool]]:
+    """``nonzero[i][j]`` (``i > j``): whether the Cholesky factor's entry ``L[i, j]`` can
+    be non-zero, given the structural ``zeros`` of the matrix: it is zero where the
+    matrix is and no earlier column fills it in (``L[i, k] L[j, k]`` zero for every
+    ``k < j``; George and Liu, *Computer Solution of Large Sparse Positive Definite
+    Systems*, 1981, ch. 4)."""
+    nonzero = [[False] * n for _ in range(n)]
+    for j in range(n):
+        for i in range(j + 1, n):
+            nonzero[i][j] = (i, j) not in zeros or any(
+                nonzero[i][k] and nonzero[j][k] for k in range(j)
+            )
+    return nonzero
+
+
+def _cholesky_source(n: int, zeros: frozenset[tuple[int, int]] = frozenset()) -> str:
     """``solve_mass(mass, forcing, x)``: the Cholesky solve of ``M x = f`` for this
     ``n``, in straight-line code.
 
@@ -86,9 +108,14 @@ def _cholesky_source(n: int) -> str:
     to the bit: each sum is written left to right, as the loop accumulates it), with the
     loops unrolled at the model's size: the factor's entries and the substitutions'
     unknowns live in locals, and no loop of a varying length remains (the generic loops
-    cost about a quarter more at n = 10).  It reads the lower triangle of ``mass`` and
-    leaves ``mass`` as it is; a matrix that is not positive definite gives NaN in ``x``.
+    cost about a quarter more at n = 10).  The products with an entry of the factor that
+    is zero by the structure of the matrix (``zeros``, :func:`factor_pattern`) are left
+    out: the generic loops subtract them as exact zeros, so the numbers are the same
+    (for finite entries; the 10-DOF solve does 96 of 165 multiply-adds of its
+    factorisation).  It reads the lower triangle of ``mass`` and leaves ``mass`` as it
+    is; a matrix that is not positive definite gives NaN in ``x``.
     """
+    nonzero = factor_pattern(n, zeros)
 
     def chain(first: str, terms: list[str]) -> str:
         return " - ".join([first, *terms])
@@ -97,21 +124,24 @@ def _cholesky_source(n: int) -> str:
         "@numba.njit(cache=True, nogil=True)",
         "def solve_mass(mass, forcing, x):",
         f'    """Solve mass x = forcing ({n}x{n} symmetric positive definite) by Cholesky,',
-        '    the operations of ``models.linalg.solve_spd_into`` unrolled (codegen)."""',
+        "    the operations of ``models.linalg.solve_spd_into`` unrolled (codegen), less",
+        '    the products with a structural zero of the factor (``MASS_ZEROS``)."""',
     ]
     for j in range(n):
-        pivot = chain(f"mass[{j}, {j}]", [f"l{j}_{k} * l{j}_{k}" for k in range(j)])
-        lines += [f"    s = {pivot}", "    if not s > 0.0:", "        x[:] = math.nan"]
-        lines += ["        return", f"    d{j} = math.sqrt(s)"]
+        squares = [f"l{j}_{k} * l{j}_{k}" for k in range(j) if nonzero[j][k]]
+        lines += [f"    s = {chain(f'mass[{j}, {j}]', squares)}", "    if not s > 0.0:"]
+        lines += ["        x[:] = math.nan", "        return", f"    d{j} = math.sqrt(s)"]
         for i in range(j + 1, n):
-            entry = chain(f"mass[{i}, {j}]", [f"l{i}_{k} * l{j}_{k}" for k in range(j)])
-            lines.append(f"    l{i}_{j} = ({entry}) / d{j}")
+            if not nonzero[i][j]:
+                continue
+            terms = [f"l{i}_{k} * l{j}_{k}" for k in range(j) if nonzero[i][k] and nonzero[j][k]]
+            lines.append(f"    l{i}_{j} = ({chain(f'mass[{i}, {j}]', terms)}) / d{j}")
     for i in range(n):
-        row = chain(f"forcing[{i}]", [f"l{i}_{k} * y{k}" for k in range(i)])
-        lines.append(f"    y{i} = ({row}) / d{i}")
+        terms = [f"l{i}_{k} * y{k}" for k in range(i) if nonzero[i][k]]
+        lines.append(f"    y{i} = ({chain(f'forcing[{i}]', terms)}) / d{i}")
     for i in range(n - 1, -1, -1):
-        row = chain(f"y{i}", [f"l{k}_{i} * u{k}" for k in range(i + 1, n)])
-        lines.append(f"    u{i} = ({row}) / d{i}")
+        terms = [f"l{k}_{i} * u{k}" for k in range(i + 1, n) if nonzero[k][i]]
+        lines.append(f"    u{i} = ({chain(f'y{i}', terms)}) / d{i}")
     lines += [f"    x[{i}] = u{i}" for i in range(n)]
     lines.append("")
     return "\n".join(lines)
@@ -218,7 +248,8 @@ def render() -> dict[str, str]:
         _header("Kane equations of the 10-DOF parachute-UAV model, M(q) u' = f.")
         + f"N_SPEEDS = {mb.mass_matrix.shape[0]}\n"
         + f"PARAMS = {tuple(str(s) for s in mb.params)!r}\n"
-        + f"LOADS = {tuple(str(s) for s in mb.loads)!r}\n\n\n"
+        + f"LOADS = {tuple(str(s) for s in mb.loads)!r}\n"
+        + f"MASS_ZEROS = {tuple(sorted(structural_zeros(mb.mass_matrix)))!r}\n\n\n"
         + _kernel_source(
             "mass_forcing",
             mb,
@@ -232,18 +263,19 @@ def render() -> dict[str, str]:
             "Direction cosines: columns are the chute axes in UAV axes.",
         )
         + "\n\n"
-        + _cholesky_source(mb.mass_matrix.shape[0])
+        + _cholesky_source(mb.mass_matrix.shape[0], structural_zeros(mb.mass_matrix))
     )
     files["rigid_eom.py"] = (
         _header("Kane equations of the one-body (RBD) model, M u' = f.")
         + f"N_SPEEDS = {rb.mass_matrix.shape[0]}\n"
         + f"PARAMS = {tuple(str(s) for s in rb.params)!r}\n"
-        + f"LOADS = {tuple(str(s) for s in rb.loads)!r}\n\n\n"
+        + f"LOADS = {tuple(str(s) for s in rb.loads)!r}\n"
+        + f"MASS_ZEROS = {tuple(sorted(structural_zeros(rb.mass_matrix)))!r}\n\n\n"
         + _kernel_source(
             "mass_forcing", rb, "Fill mass (6x6) and forcing (6) from speeds, params, loads."
         )
         + "\n\n"
-        + _cholesky_source(rb.mass_matrix.shape[0])
+        + _cholesky_source(rb.mass_matrix.shape[0], structural_zeros(rb.mass_matrix))
     )
     return files
 

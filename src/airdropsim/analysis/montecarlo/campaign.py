@@ -28,6 +28,7 @@ from pathlib import Path
 
 from airdropsim.analysis import dispersion_stats
 from airdropsim.analysis.dispersion_stats import wilson_interval
+from airdropsim.analysis.montecarlo.beside import start_beside
 from airdropsim.analysis.montecarlo.chunks import (
     Campaign,
     CampaignError,
@@ -115,6 +116,7 @@ def run_campaign(
     progress: Callable[[int, int], None] | None = None,
     notify: Callable[[str], None] | None = None,
     prefetch: Sequence[str] = (),
+    beside: tuple[str, Callable[[CampaignResult], object]] | None = None,
 ) -> CampaignRun:
     """Run (or resume) a campaign of ``n_samples`` samples and write its files.
 
@@ -124,7 +126,9 @@ def run_campaign(
     ``notify(line)`` with each note as it arises (a corrupt chunk rerun, the worker
     count capped); the notes are also in :attr:`CampaignRun.notes`.  ``prefetch``: more
     modules (the caller's figures) to import with :data:`OUTPUT_MODULES` while the
-    workers run.
+    workers run.  ``beside``: ``(label, job)``, a job on the result (the caller's figure)
+    run in a forked child while the files are written (:mod:`.beside`); the run returns
+    once it is done, and its failure raises ``RuntimeError`` naming ``label``.
 
     Raises
     ------
@@ -150,7 +154,7 @@ def run_campaign(
     try:
         return _run(
             campaign, n_samples, out, workers, scheduler, cluster, resume, until_ci,
-            progress, say, notes, done, start_time, (*OUTPUT_MODULES, *prefetch),
+            progress, say, notes, done, start_time, (*OUTPUT_MODULES, *prefetch), beside,
         )  # fmt: skip
     except KeyboardInterrupt:
         raise CampaignInterrupted(len(done), n_chunks) from None
@@ -196,7 +200,7 @@ def _prefetch(modules: Sequence[str]) -> threading.Thread:
 
 def _run(
     campaign, n_samples, out, workers, scheduler, cluster, resume, until_ci, progress,
-    say, notes, done, start_time, prefetch,
+    say, notes, done, start_time, prefetch, beside,
 ) -> CampaignRun:  # fmt: skip
     """The body of :func:`run_campaign`; ``done`` is filled as chunks are on disk."""
     ident_path = out / "campaign.json"
@@ -334,11 +338,19 @@ def _run(
         summary=summary,
         config={**campaign.identity(), "samples": n_samples, "tolerance": campaign.tolerance},
     )
-    paths = {
-        "samples": result.write_csv(out / "samples.csv"),
-        "netcdf": result.write_netcdf(out / "montecarlo.nc"),
-        "summary": result.write_summary(out / "summary.json"),
-    }
+    job = None if beside is None else start_beside(*beside, result)
+    try:
+        paths = {
+            "samples": result.write_csv(out / "samples.csv"),
+            "netcdf": result.write_netcdf(out / "montecarlo.nc"),
+            "summary": result.write_summary(out / "summary.json"),
+        }
+    except BaseException:
+        if job is not None:
+            job.cancel()
+        raise
+    if job is not None:
+        job.wait()
     return CampaignRun(result, paths, reused, computed, wall, notes)
 
 

@@ -14,6 +14,7 @@ SYMPY_VERSION = "1.14.0"
 N_SPEEDS = 10
 PARAMS = ('m_uav', 'i_uav_xx', 'i_uav_yy', 'i_uav_zz', 'm_bearing', 'i_bearing_ax', 'i_bearing_tr', 'l_bearing', 'l_joint', 'm_chute', 'i_chute_ax', 'i_chute_tr', 'l_chute', 'm_added', 'i_added_ax', 'i_added_tr', 'l_added')
 LOADS = ('g_x', 'g_y', 'g_z', 'f_uav_x', 'f_uav_y', 'f_uav_z', 't_uav_x', 't_uav_y', 't_uav_z', 't_bearing', 'f_chute_x', 'f_chute_y', 'f_chute_z', 't_chute_x', 't_chute_y', 't_chute_z')
+MASS_ZEROS = ((1, 0), (2, 0), (2, 1), (3, 0), (4, 1), (5, 2), (6, 0), (7, 0), (7, 1), (7, 2), (8, 7), (9, 7), (9, 8))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -447,91 +448,82 @@ def dcm_uav_chute(coords, out):
 @numba.njit(cache=True, nogil=True)
 def solve_mass(mass, forcing, x):
     """Solve mass x = forcing (10x10 symmetric positive definite) by Cholesky,
-    the operations of ``models.linalg.solve_spd_into`` unrolled (codegen)."""
+    the operations of ``models.linalg.solve_spd_into`` unrolled (codegen), less
+    the products with a structural zero of the factor (``MASS_ZEROS``)."""
     s = mass[0, 0]
     if not s > 0.0:
         x[:] = math.nan
         return
     d0 = math.sqrt(s)
-    l1_0 = (mass[1, 0]) / d0
-    l2_0 = (mass[2, 0]) / d0
-    l3_0 = (mass[3, 0]) / d0
     l4_0 = (mass[4, 0]) / d0
     l5_0 = (mass[5, 0]) / d0
-    l6_0 = (mass[6, 0]) / d0
-    l7_0 = (mass[7, 0]) / d0
     l8_0 = (mass[8, 0]) / d0
     l9_0 = (mass[9, 0]) / d0
-    s = mass[1, 1] - l1_0 * l1_0
+    s = mass[1, 1]
     if not s > 0.0:
         x[:] = math.nan
         return
     d1 = math.sqrt(s)
-    l2_1 = (mass[2, 1] - l2_0 * l1_0) / d1
-    l3_1 = (mass[3, 1] - l3_0 * l1_0) / d1
-    l4_1 = (mass[4, 1] - l4_0 * l1_0) / d1
-    l5_1 = (mass[5, 1] - l5_0 * l1_0) / d1
-    l6_1 = (mass[6, 1] - l6_0 * l1_0) / d1
-    l7_1 = (mass[7, 1] - l7_0 * l1_0) / d1
-    l8_1 = (mass[8, 1] - l8_0 * l1_0) / d1
-    l9_1 = (mass[9, 1] - l9_0 * l1_0) / d1
-    s = mass[2, 2] - l2_0 * l2_0 - l2_1 * l2_1
+    l3_1 = (mass[3, 1]) / d1
+    l5_1 = (mass[5, 1]) / d1
+    l6_1 = (mass[6, 1]) / d1
+    l8_1 = (mass[8, 1]) / d1
+    l9_1 = (mass[9, 1]) / d1
+    s = mass[2, 2]
     if not s > 0.0:
         x[:] = math.nan
         return
     d2 = math.sqrt(s)
-    l3_2 = (mass[3, 2] - l3_0 * l2_0 - l3_1 * l2_1) / d2
-    l4_2 = (mass[4, 2] - l4_0 * l2_0 - l4_1 * l2_1) / d2
-    l5_2 = (mass[5, 2] - l5_0 * l2_0 - l5_1 * l2_1) / d2
-    l6_2 = (mass[6, 2] - l6_0 * l2_0 - l6_1 * l2_1) / d2
-    l7_2 = (mass[7, 2] - l7_0 * l2_0 - l7_1 * l2_1) / d2
-    l8_2 = (mass[8, 2] - l8_0 * l2_0 - l8_1 * l2_1) / d2
-    l9_2 = (mass[9, 2] - l9_0 * l2_0 - l9_1 * l2_1) / d2
-    s = mass[3, 3] - l3_0 * l3_0 - l3_1 * l3_1 - l3_2 * l3_2
+    l3_2 = (mass[3, 2]) / d2
+    l4_2 = (mass[4, 2]) / d2
+    l6_2 = (mass[6, 2]) / d2
+    l8_2 = (mass[8, 2]) / d2
+    l9_2 = (mass[9, 2]) / d2
+    s = mass[3, 3] - l3_1 * l3_1 - l3_2 * l3_2
     if not s > 0.0:
         x[:] = math.nan
         return
     d3 = math.sqrt(s)
-    l4_3 = (mass[4, 3] - l4_0 * l3_0 - l4_1 * l3_1 - l4_2 * l3_2) / d3
-    l5_3 = (mass[5, 3] - l5_0 * l3_0 - l5_1 * l3_1 - l5_2 * l3_2) / d3
-    l6_3 = (mass[6, 3] - l6_0 * l3_0 - l6_1 * l3_1 - l6_2 * l3_2) / d3
-    l7_3 = (mass[7, 3] - l7_0 * l3_0 - l7_1 * l3_1 - l7_2 * l3_2) / d3
-    l8_3 = (mass[8, 3] - l8_0 * l3_0 - l8_1 * l3_1 - l8_2 * l3_2) / d3
-    l9_3 = (mass[9, 3] - l9_0 * l3_0 - l9_1 * l3_1 - l9_2 * l3_2) / d3
-    s = mass[4, 4] - l4_0 * l4_0 - l4_1 * l4_1 - l4_2 * l4_2 - l4_3 * l4_3
+    l4_3 = (mass[4, 3] - l4_2 * l3_2) / d3
+    l5_3 = (mass[5, 3] - l5_1 * l3_1) / d3
+    l6_3 = (mass[6, 3] - l6_1 * l3_1 - l6_2 * l3_2) / d3
+    l7_3 = (mass[7, 3]) / d3
+    l8_3 = (mass[8, 3] - l8_1 * l3_1 - l8_2 * l3_2) / d3
+    l9_3 = (mass[9, 3] - l9_1 * l3_1 - l9_2 * l3_2) / d3
+    s = mass[4, 4] - l4_0 * l4_0 - l4_2 * l4_2 - l4_3 * l4_3
     if not s > 0.0:
         x[:] = math.nan
         return
     d4 = math.sqrt(s)
-    l5_4 = (mass[5, 4] - l5_0 * l4_0 - l5_1 * l4_1 - l5_2 * l4_2 - l5_3 * l4_3) / d4
-    l6_4 = (mass[6, 4] - l6_0 * l4_0 - l6_1 * l4_1 - l6_2 * l4_2 - l6_3 * l4_3) / d4
-    l7_4 = (mass[7, 4] - l7_0 * l4_0 - l7_1 * l4_1 - l7_2 * l4_2 - l7_3 * l4_3) / d4
-    l8_4 = (mass[8, 4] - l8_0 * l4_0 - l8_1 * l4_1 - l8_2 * l4_2 - l8_3 * l4_3) / d4
-    l9_4 = (mass[9, 4] - l9_0 * l4_0 - l9_1 * l4_1 - l9_2 * l4_2 - l9_3 * l4_3) / d4
-    s = mass[5, 5] - l5_0 * l5_0 - l5_1 * l5_1 - l5_2 * l5_2 - l5_3 * l5_3 - l5_4 * l5_4
+    l5_4 = (mass[5, 4] - l5_0 * l4_0 - l5_3 * l4_3) / d4
+    l6_4 = (mass[6, 4] - l6_2 * l4_2 - l6_3 * l4_3) / d4
+    l7_4 = (mass[7, 4] - l7_3 * l4_3) / d4
+    l8_4 = (mass[8, 4] - l8_0 * l4_0 - l8_2 * l4_2 - l8_3 * l4_3) / d4
+    l9_4 = (mass[9, 4] - l9_0 * l4_0 - l9_2 * l4_2 - l9_3 * l4_3) / d4
+    s = mass[5, 5] - l5_0 * l5_0 - l5_1 * l5_1 - l5_3 * l5_3 - l5_4 * l5_4
     if not s > 0.0:
         x[:] = math.nan
         return
     d5 = math.sqrt(s)
-    l6_5 = (mass[6, 5] - l6_0 * l5_0 - l6_1 * l5_1 - l6_2 * l5_2 - l6_3 * l5_3 - l6_4 * l5_4) / d5
-    l7_5 = (mass[7, 5] - l7_0 * l5_0 - l7_1 * l5_1 - l7_2 * l5_2 - l7_3 * l5_3 - l7_4 * l5_4) / d5
-    l8_5 = (mass[8, 5] - l8_0 * l5_0 - l8_1 * l5_1 - l8_2 * l5_2 - l8_3 * l5_3 - l8_4 * l5_4) / d5
-    l9_5 = (mass[9, 5] - l9_0 * l5_0 - l9_1 * l5_1 - l9_2 * l5_2 - l9_3 * l5_3 - l9_4 * l5_4) / d5
-    s = mass[6, 6] - l6_0 * l6_0 - l6_1 * l6_1 - l6_2 * l6_2 - l6_3 * l6_3 - l6_4 * l6_4 - l6_5 * l6_5
+    l6_5 = (mass[6, 5] - l6_1 * l5_1 - l6_3 * l5_3 - l6_4 * l5_4) / d5
+    l7_5 = (mass[7, 5] - l7_3 * l5_3 - l7_4 * l5_4) / d5
+    l8_5 = (mass[8, 5] - l8_0 * l5_0 - l8_1 * l5_1 - l8_3 * l5_3 - l8_4 * l5_4) / d5
+    l9_5 = (mass[9, 5] - l9_0 * l5_0 - l9_1 * l5_1 - l9_3 * l5_3 - l9_4 * l5_4) / d5
+    s = mass[6, 6] - l6_1 * l6_1 - l6_2 * l6_2 - l6_3 * l6_3 - l6_4 * l6_4 - l6_5 * l6_5
     if not s > 0.0:
         x[:] = math.nan
         return
     d6 = math.sqrt(s)
-    l7_6 = (mass[7, 6] - l7_0 * l6_0 - l7_1 * l6_1 - l7_2 * l6_2 - l7_3 * l6_3 - l7_4 * l6_4 - l7_5 * l6_5) / d6
-    l8_6 = (mass[8, 6] - l8_0 * l6_0 - l8_1 * l6_1 - l8_2 * l6_2 - l8_3 * l6_3 - l8_4 * l6_4 - l8_5 * l6_5) / d6
-    l9_6 = (mass[9, 6] - l9_0 * l6_0 - l9_1 * l6_1 - l9_2 * l6_2 - l9_3 * l6_3 - l9_4 * l6_4 - l9_5 * l6_5) / d6
-    s = mass[7, 7] - l7_0 * l7_0 - l7_1 * l7_1 - l7_2 * l7_2 - l7_3 * l7_3 - l7_4 * l7_4 - l7_5 * l7_5 - l7_6 * l7_6
+    l7_6 = (mass[7, 6] - l7_3 * l6_3 - l7_4 * l6_4 - l7_5 * l6_5) / d6
+    l8_6 = (mass[8, 6] - l8_1 * l6_1 - l8_2 * l6_2 - l8_3 * l6_3 - l8_4 * l6_4 - l8_5 * l6_5) / d6
+    l9_6 = (mass[9, 6] - l9_1 * l6_1 - l9_2 * l6_2 - l9_3 * l6_3 - l9_4 * l6_4 - l9_5 * l6_5) / d6
+    s = mass[7, 7] - l7_3 * l7_3 - l7_4 * l7_4 - l7_5 * l7_5 - l7_6 * l7_6
     if not s > 0.0:
         x[:] = math.nan
         return
     d7 = math.sqrt(s)
-    l8_7 = (mass[8, 7] - l8_0 * l7_0 - l8_1 * l7_1 - l8_2 * l7_2 - l8_3 * l7_3 - l8_4 * l7_4 - l8_5 * l7_5 - l8_6 * l7_6) / d7
-    l9_7 = (mass[9, 7] - l9_0 * l7_0 - l9_1 * l7_1 - l9_2 * l7_2 - l9_3 * l7_3 - l9_4 * l7_4 - l9_5 * l7_5 - l9_6 * l7_6) / d7
+    l8_7 = (mass[8, 7] - l8_3 * l7_3 - l8_4 * l7_4 - l8_5 * l7_5 - l8_6 * l7_6) / d7
+    l9_7 = (mass[9, 7] - l9_3 * l7_3 - l9_4 * l7_4 - l9_5 * l7_5 - l9_6 * l7_6) / d7
     s = mass[8, 8] - l8_0 * l8_0 - l8_1 * l8_1 - l8_2 * l8_2 - l8_3 * l8_3 - l8_4 * l8_4 - l8_5 * l8_5 - l8_6 * l8_6 - l8_7 * l8_7
     if not s > 0.0:
         x[:] = math.nan
@@ -544,13 +536,13 @@ def solve_mass(mass, forcing, x):
         return
     d9 = math.sqrt(s)
     y0 = (forcing[0]) / d0
-    y1 = (forcing[1] - l1_0 * y0) / d1
-    y2 = (forcing[2] - l2_0 * y0 - l2_1 * y1) / d2
-    y3 = (forcing[3] - l3_0 * y0 - l3_1 * y1 - l3_2 * y2) / d3
-    y4 = (forcing[4] - l4_0 * y0 - l4_1 * y1 - l4_2 * y2 - l4_3 * y3) / d4
-    y5 = (forcing[5] - l5_0 * y0 - l5_1 * y1 - l5_2 * y2 - l5_3 * y3 - l5_4 * y4) / d5
-    y6 = (forcing[6] - l6_0 * y0 - l6_1 * y1 - l6_2 * y2 - l6_3 * y3 - l6_4 * y4 - l6_5 * y5) / d6
-    y7 = (forcing[7] - l7_0 * y0 - l7_1 * y1 - l7_2 * y2 - l7_3 * y3 - l7_4 * y4 - l7_5 * y5 - l7_6 * y6) / d7
+    y1 = (forcing[1]) / d1
+    y2 = (forcing[2]) / d2
+    y3 = (forcing[3] - l3_1 * y1 - l3_2 * y2) / d3
+    y4 = (forcing[4] - l4_0 * y0 - l4_2 * y2 - l4_3 * y3) / d4
+    y5 = (forcing[5] - l5_0 * y0 - l5_1 * y1 - l5_3 * y3 - l5_4 * y4) / d5
+    y6 = (forcing[6] - l6_1 * y1 - l6_2 * y2 - l6_3 * y3 - l6_4 * y4 - l6_5 * y5) / d6
+    y7 = (forcing[7] - l7_3 * y3 - l7_4 * y4 - l7_5 * y5 - l7_6 * y6) / d7
     y8 = (forcing[8] - l8_0 * y0 - l8_1 * y1 - l8_2 * y2 - l8_3 * y3 - l8_4 * y4 - l8_5 * y5 - l8_6 * y6 - l8_7 * y7) / d8
     y9 = (forcing[9] - l9_0 * y0 - l9_1 * y1 - l9_2 * y2 - l9_3 * y3 - l9_4 * y4 - l9_5 * y5 - l9_6 * y6 - l9_7 * y7 - l9_8 * y8) / d9
     u9 = (y9) / d9
@@ -560,9 +552,9 @@ def solve_mass(mass, forcing, x):
     u5 = (y5 - l6_5 * u6 - l7_5 * u7 - l8_5 * u8 - l9_5 * u9) / d5
     u4 = (y4 - l5_4 * u5 - l6_4 * u6 - l7_4 * u7 - l8_4 * u8 - l9_4 * u9) / d4
     u3 = (y3 - l4_3 * u4 - l5_3 * u5 - l6_3 * u6 - l7_3 * u7 - l8_3 * u8 - l9_3 * u9) / d3
-    u2 = (y2 - l3_2 * u3 - l4_2 * u4 - l5_2 * u5 - l6_2 * u6 - l7_2 * u7 - l8_2 * u8 - l9_2 * u9) / d2
-    u1 = (y1 - l2_1 * u2 - l3_1 * u3 - l4_1 * u4 - l5_1 * u5 - l6_1 * u6 - l7_1 * u7 - l8_1 * u8 - l9_1 * u9) / d1
-    u0 = (y0 - l1_0 * u1 - l2_0 * u2 - l3_0 * u3 - l4_0 * u4 - l5_0 * u5 - l6_0 * u6 - l7_0 * u7 - l8_0 * u8 - l9_0 * u9) / d0
+    u2 = (y2 - l3_2 * u3 - l4_2 * u4 - l6_2 * u6 - l8_2 * u8 - l9_2 * u9) / d2
+    u1 = (y1 - l3_1 * u3 - l5_1 * u5 - l6_1 * u6 - l8_1 * u8 - l9_1 * u9) / d1
+    u0 = (y0 - l4_0 * u4 - l5_0 * u5 - l8_0 * u8 - l9_0 * u9) / d0
     x[0] = u0
     x[1] = u1
     x[2] = u2

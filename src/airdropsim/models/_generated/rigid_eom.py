@@ -14,6 +14,7 @@ SYMPY_VERSION = "1.14.0"
 N_SPEEDS = 6
 PARAMS = ('m_total', 'i_total_ax', 'i_total_tr', 'm_added', 'i_added_ax', 'i_added_tr', 'l_added')
 LOADS = ('g_x', 'g_y', 'g_z', 'f_x', 'f_y', 'f_z', 't_x', 't_y', 't_z')
+MASS_ZEROS = ((1, 0), (2, 0), (2, 1), (3, 0), (3, 1), (3, 2), (4, 0), (4, 1), (4, 3), (5, 0), (5, 2), (5, 3), (5, 4))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -98,64 +99,52 @@ def mass_forcing(coords, speeds, params, loads, mass, forcing):
 @numba.njit(cache=True, nogil=True)
 def solve_mass(mass, forcing, x):
     """Solve mass x = forcing (6x6 symmetric positive definite) by Cholesky,
-    the operations of ``models.linalg.solve_spd_into`` unrolled (codegen)."""
+    the operations of ``models.linalg.solve_spd_into`` unrolled (codegen), less
+    the products with a structural zero of the factor (``MASS_ZEROS``)."""
     s = mass[0, 0]
     if not s > 0.0:
         x[:] = math.nan
         return
     d0 = math.sqrt(s)
-    l1_0 = (mass[1, 0]) / d0
-    l2_0 = (mass[2, 0]) / d0
-    l3_0 = (mass[3, 0]) / d0
-    l4_0 = (mass[4, 0]) / d0
-    l5_0 = (mass[5, 0]) / d0
-    s = mass[1, 1] - l1_0 * l1_0
+    s = mass[1, 1]
     if not s > 0.0:
         x[:] = math.nan
         return
     d1 = math.sqrt(s)
-    l2_1 = (mass[2, 1] - l2_0 * l1_0) / d1
-    l3_1 = (mass[3, 1] - l3_0 * l1_0) / d1
-    l4_1 = (mass[4, 1] - l4_0 * l1_0) / d1
-    l5_1 = (mass[5, 1] - l5_0 * l1_0) / d1
-    s = mass[2, 2] - l2_0 * l2_0 - l2_1 * l2_1
+    l5_1 = (mass[5, 1]) / d1
+    s = mass[2, 2]
     if not s > 0.0:
         x[:] = math.nan
         return
     d2 = math.sqrt(s)
-    l3_2 = (mass[3, 2] - l3_0 * l2_0 - l3_1 * l2_1) / d2
-    l4_2 = (mass[4, 2] - l4_0 * l2_0 - l4_1 * l2_1) / d2
-    l5_2 = (mass[5, 2] - l5_0 * l2_0 - l5_1 * l2_1) / d2
-    s = mass[3, 3] - l3_0 * l3_0 - l3_1 * l3_1 - l3_2 * l3_2
+    l4_2 = (mass[4, 2]) / d2
+    s = mass[3, 3]
     if not s > 0.0:
         x[:] = math.nan
         return
     d3 = math.sqrt(s)
-    l4_3 = (mass[4, 3] - l4_0 * l3_0 - l4_1 * l3_1 - l4_2 * l3_2) / d3
-    l5_3 = (mass[5, 3] - l5_0 * l3_0 - l5_1 * l3_1 - l5_2 * l3_2) / d3
-    s = mass[4, 4] - l4_0 * l4_0 - l4_1 * l4_1 - l4_2 * l4_2 - l4_3 * l4_3
+    s = mass[4, 4] - l4_2 * l4_2
     if not s > 0.0:
         x[:] = math.nan
         return
     d4 = math.sqrt(s)
-    l5_4 = (mass[5, 4] - l5_0 * l4_0 - l5_1 * l4_1 - l5_2 * l4_2 - l5_3 * l4_3) / d4
-    s = mass[5, 5] - l5_0 * l5_0 - l5_1 * l5_1 - l5_2 * l5_2 - l5_3 * l5_3 - l5_4 * l5_4
+    s = mass[5, 5] - l5_1 * l5_1
     if not s > 0.0:
         x[:] = math.nan
         return
     d5 = math.sqrt(s)
     y0 = (forcing[0]) / d0
-    y1 = (forcing[1] - l1_0 * y0) / d1
-    y2 = (forcing[2] - l2_0 * y0 - l2_1 * y1) / d2
-    y3 = (forcing[3] - l3_0 * y0 - l3_1 * y1 - l3_2 * y2) / d3
-    y4 = (forcing[4] - l4_0 * y0 - l4_1 * y1 - l4_2 * y2 - l4_3 * y3) / d4
-    y5 = (forcing[5] - l5_0 * y0 - l5_1 * y1 - l5_2 * y2 - l5_3 * y3 - l5_4 * y4) / d5
+    y1 = (forcing[1]) / d1
+    y2 = (forcing[2]) / d2
+    y3 = (forcing[3]) / d3
+    y4 = (forcing[4] - l4_2 * y2) / d4
+    y5 = (forcing[5] - l5_1 * y1) / d5
     u5 = (y5) / d5
-    u4 = (y4 - l5_4 * u5) / d4
-    u3 = (y3 - l4_3 * u4 - l5_3 * u5) / d3
-    u2 = (y2 - l3_2 * u3 - l4_2 * u4 - l5_2 * u5) / d2
-    u1 = (y1 - l2_1 * u2 - l3_1 * u3 - l4_1 * u4 - l5_1 * u5) / d1
-    u0 = (y0 - l1_0 * u1 - l2_0 * u2 - l3_0 * u3 - l4_0 * u4 - l5_0 * u5) / d0
+    u4 = (y4) / d4
+    u3 = (y3) / d3
+    u2 = (y2 - l4_2 * u4) / d2
+    u1 = (y1 - l5_1 * u5) / d1
+    u0 = (y0) / d0
     x[0] = u0
     x[1] = u1
     x[2] = u2
