@@ -387,3 +387,26 @@ def test_ulog_with_a_longitude_out_of_range_is_refused(tmp_path):
     # was: read, the eighth estimate thousands of km away (the log's time is 1 s ahead)
     with pytest.raises(TelemetryError, match=r"position\.lon = -500 deg at t = 1\.7 s is outside"):
         read_ulog(bad, frame)
+
+
+@pytest.mark.parametrize(
+    ("field", "row", "value", "rule"),
+    [
+        ("position", 3, np.nan, "position is not finite"),
+        ("velocity", 1, np.inf, "velocity is not finite"),
+        ("quaternion", 2, [0.9, 0.0, 0.0, 0.0], "quaternion has a norm that is not 1"),
+        ("position_sigma", 4, [-1.0, 3.0, 2.0], "position_sigma is negative"),
+    ],
+)
+def test_a_series_built_from_arrays_refuses_what_an_estimate_refuses(field, row, value, rule):
+    """The net under every reader and the Python API: the checks of ``Estimate`` on the
+    arrays, naming the source and the row's time."""
+    good = series(8)
+    arrays = {name: getattr(good, name).copy() for name in ("t", "position", "velocity")}
+    arrays |= {name: getattr(good, name).copy() for name in ("quaternion", "body_rates")}
+    sigmas = {"position_sigma": good.position_sigma.copy()}
+    (sigmas if field in sigmas else arrays)[field][row] = value
+    with pytest.raises(
+        TelemetryError, match=rf"^synthetic: estimate at t = {row / 10:g} s: {rule}"
+    ):
+        EstimateSeries(**arrays, **sigmas, source="synthetic")

@@ -166,6 +166,13 @@ class EstimateSeries:
 
     The arrays have the meanings and units of :class:`Estimate`'s attributes; a sigma
     array is ``None`` when no row has it.  ``source`` names where the series came from.
+
+    Raises
+    ------
+    TelemetryError
+        As :class:`Estimate` (a non-finite value, a quaternion whose norm is not 1, a
+        negative uncertainty), naming the source and the row's time, and time not
+        strictly increasing.
     """
 
     t: np.ndarray
@@ -191,12 +198,36 @@ class EstimateSeries:
         for name in SIGMA_NAMES:
             if getattr(self, name) is not None:
                 setattr(self, name, np.asarray(getattr(self, name), dtype=float).reshape(n, 3))
+        self._check_values()
         if n > 1 and np.any(np.diff(self.t) <= 0):
             i = int(np.flatnonzero(np.diff(self.t) <= 0)[0]) + 1
             raise TelemetryError(
                 f"{self.source}: estimate {i}: time t = {self.t[i]:.6g} s does not follow "
                 f"{self.t[i - 1]:.6g} s (a series is strictly increasing in time)"
             )
+
+    def _check_values(self) -> None:
+        """The checks of :class:`Estimate` on the arrays (a reader's more specific error,
+        naming its line or field, comes first; this is the net under every series)."""
+        if not np.all(np.isfinite(self.t)):
+            raise TelemetryError(f"{self.source}: a time is not finite")
+        for name in ("position", "velocity", "quaternion", "body_rates", *SIGMA_NAMES):
+            values = getattr(self, name)
+            if values is None:
+                continue
+            bad = ~np.all(np.isfinite(values), axis=1)
+            rule = "is not finite"
+            if not np.any(bad) and name in SIGMA_NAMES:
+                bad, rule = np.any(values < 0, axis=1), "is negative (a 1-sigma uncertainty)"
+            if not np.any(bad) and name == "quaternion":
+                norms = np.linalg.norm(values, axis=1)
+                bad = np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE
+                rule = "has a norm that is not 1"
+            if np.any(bad):
+                i = int(np.flatnonzero(bad)[0])
+                raise TelemetryError(
+                    f"{self.source}: estimate at t = {self.t[i]:.6g} s: {name} {rule}"
+                )
 
     def __len__(self) -> int:
         return int(self.t.size)

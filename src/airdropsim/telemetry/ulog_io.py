@@ -193,13 +193,6 @@ def read_ulog(
         velocity_sigma=np.column_stack([evh, evv, evh]),
         source=src,
     )
-    # the checks of Estimate, which the other readers build row by row, on the arrays: the
-    # fields are finite and the quaternions unit, but a conversion may still overflow
-    for name in ("position", "velocity", "quaternion", "body_rates"):
-        bad = ~np.all(np.isfinite(getattr(series, name)), axis=1)
-        if np.any(bad):
-            i = int(np.flatnonzero(bad)[0])
-            raise TelemetryError(f"{src}: estimate at t = {t[i]:.6g} s: {name} is not finite")
     series.notes.append(f"EKF origin {ref}; {len(t)} vehicle_local_position samples")
     if tail is not None:
         series.warnings.append(tail)
