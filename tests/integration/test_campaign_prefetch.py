@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import subprocess
 import sys
 import threading
 
@@ -130,6 +131,40 @@ def test_a_failing_beside_job_is_raised_after_the_files_are_written(tmp_path):
         raise ValueError("no ink left")
 
     camp = mc.Campaign(reference_scenario(), 5, chunk_size=2)
-    with pytest.raises(RuntimeError, match="the dispersion figure failed .*no ink left"):
+    with pytest.raises(ValueError, match="no ink left"):  # as the job raised it
         mc.run_campaign(camp, 4, out, workers=1, beside=("the dispersion figure", job))
     assert all((out / name).is_file() for name in ("samples.csv", "montecarlo.nc"))
+
+
+#: Runs the CLI, saying on stderr whether the figure's job was forked.
+_FORK_PROBE = """
+import sys
+from airdropsim.analysis.montecarlo import campaign
+real = campaign.start_beside
+def probe(*args):
+    job = real(*args)
+    print("beside: forked" if job.pid is not None else "beside: in line", file=sys.stderr)
+    return job
+campaign.start_beside = probe
+from airdropsim.cli.main import run
+sys.argv = ["airdropsim", *sys.argv[1:]]
+run()
+"""
+
+
+def test_the_cli_draws_its_figure_in_a_child_with_its_progress_bar_on(tmp_path):
+    """Without ``--quiet`` the progress bar's refresh thread runs during the campaign; it
+    is stopped and joined when the workers end, so the figure is still forked (a live
+    thread would make it run in line, after the files)."""
+    out = tmp_path / "mc"
+    args = ["montecarlo", "--samples", "8", "--chunk-size", "4", "--workers", "2"]
+    done = subprocess.run(
+        [sys.executable, "-c", _FORK_PROBE, *args, "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "beside: forked" in done.stderr
+    assert (out / "dispersion.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(out.glob("*.tmp"))

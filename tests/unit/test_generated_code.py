@@ -89,7 +89,7 @@ def _rigid_states(seed):
 
 def _kernel(module, coords, speeds, params, loads):
     n = module.N_SPEEDS
-    mass, forcing = np.zeros((n, n)), np.zeros(n)
+    mass, forcing = np.full((n, n), np.nan), np.full(n, np.nan)  # every entry is written
     module.mass_forcing(coords, speeds, params, loads, mass, forcing)
     return mass, forcing
 
@@ -245,16 +245,23 @@ def test_model_dispatch_matches_the_registry():
     )
 
 
+def _same_bits_but_the_sign_of_zero(a: np.ndarray, b: np.ndarray) -> bool:
+    """Bit for bit (``np.array_equal`` alone would take -0.0 for +0.0), but a zero may
+    have either sign (``codegen._cholesky_source``)."""
+    zero = (a == 0.0) & (b == 0.0)
+    return bool(np.all(zero | (a.view(np.uint64) == b.view(np.uint64))))
+
+
 @pytest.mark.parametrize(("module", "n"), [(multibody_eom, 10), (rigid_eom, 6)])
 def test_the_generated_solver_is_the_generic_cholesky_to_the_bit(module, n):
     """``solve_mass`` (``codegen._cholesky_source``: the Cholesky solve unrolled at the
     model's size, without the products that the mass matrix's structural zeros make
-    zero) gives exactly the numbers of the generic loops of ``linalg.solve_spd_into`` on
-    500 random symmetric positive-definite matrices with those zeros (``MASS_ZEROS``;
-    a fill-in entry of the factor left out would change them) and condition numbers up to
-    about 1e6, agrees with LAPACK's solve (1e-8 relative: the condition number times
-    round-off), leaves the matrix as it was, and gives NaN for a matrix that is not
-    positive definite."""
+    zero) gives exactly the numbers of the generic loops of ``linalg.solve_spd_into`` (bit
+    for bit, but for the sign of a zero) on 500 random symmetric positive-definite matrices
+    with those zeros (``MASS_ZEROS``; a fill-in entry of the factor left out would change
+    them) and condition numbers up to about 1e6, agrees with LAPACK's solve (1e-8
+    relative: the condition number times round-off), leaves the matrix as it was, and
+    gives NaN for a matrix that is not positive definite."""
     from airdropsim.models.linalg import solve_spd_into
 
     rng = np.random.default_rng(17)
@@ -269,7 +276,7 @@ def test_the_generated_solver_is_the_generic_cholesky_to_the_bit(module, n):
         kept = m.copy()
         module.solve_mass(m, f, ours)
         solve_spd_into(m.copy(), f, ref)
-        assert np.array_equal(ours, ref)
+        assert _same_bits_but_the_sign_of_zero(ours, ref)
         assert np.array_equal(m, kept)
         np.testing.assert_allclose(ours, np.linalg.solve(kept, f), rtol=1e-8, atol=0)
     m[n - 1, n - 1] = -1.0

@@ -71,13 +71,33 @@ def _progress(quiet: bool):
     )
 
 
+def _stop_bar(bar) -> None:
+    """Stop the progress bar and wait for its refresh thread to end (rich's ``stop`` only
+    asks it to), so that the figure's fork finds no other thread; should rich keep the
+    thread elsewhere, the figure is drawn in line, after the files."""
+    thread = getattr(getattr(bar, "live", None), "_refresh_thread", None)
+    bar.stop()
+    if thread is not None:
+        thread.join(timeout=1.0)
+
+
 def _figure_job(out: Path):
-    """The dispersion figure of a campaign's result into ``out`` (drawn beside its files)."""
+    """The dispersion figure of a campaign's result into ``out`` (drawn beside its files,
+    and renamed into place when whole: a run ended while it draws leaves no part of it
+    under its name)."""
 
     def draw(result) -> None:
-        from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
+        import os
 
-        plot_dispersion(result, out / DEFAULT_NAME)
+        from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
+        from airdropsim.results.campaign import TMP_SUFFIX
+
+        tmp = out / f"{DEFAULT_NAME}.{os.getpid()}{TMP_SUFFIX}"
+        try:
+            plot_dispersion(result, tmp)
+            os.replace(tmp, out / DEFAULT_NAME)
+        finally:
+            tmp.unlink(missing_ok=True)
 
     return draw
 
@@ -235,6 +255,7 @@ def _montecarlo(
                 notify=None if quiet else note,
                 prefetch=(FIGURE_MODULE,),
                 beside=("the dispersion figure", _figure_job(out)),
+                workers_done=lambda: _stop_bar(bar),
             )
     except CampaignError as err:
         raise InputError(str(err)) from None

@@ -80,9 +80,12 @@ def _kernel_source(name: str, deriv: derive.Derivation, doc: str) -> str:
 
 def structural_zeros(matrix: sm.Matrix) -> frozenset[tuple[int, int]]:
     """The ``(i, j)``, ``i > j``, of the lower triangle whose entry is zero whatever the
-    state and parameters (a symbolic zero of the Kane mass matrix)."""
+    state and parameters: a symbolic zero of the Kane mass matrix, there and at ``(j, i)``
+    (the kernel writes the upper entry into both places)."""
     n = matrix.shape[0]
-    return frozenset((i, j) for j in range(n) for i in range(j + 1, n) if matrix[i, j] == 0)
+    return frozenset(
+        (i, j) for j in range(n) for i in range(j + 1, n) if matrix[i, j] == 0 and matrix[j, i] == 0
+    )
 
 
 def factor_pattern(n: int, zeros: frozenset[tuple[int, int]]) -> list[list[bool]]:
@@ -109,11 +112,14 @@ def _cholesky_source(n: int, zeros: frozenset[tuple[int, int]] = frozenset()) ->
     loops unrolled at the model's size: the factor's entries and the substitutions'
     unknowns live in locals, and no loop of a varying length remains (the generic loops
     cost about a quarter more at n = 10).  The products with an entry of the factor that
-    is zero by the structure of the matrix (``zeros``, :func:`factor_pattern`) are left
-    out: the generic loops subtract them as exact zeros, so the numbers are the same
-    (for finite entries; the 10-DOF solve does 96 of 165 multiply-adds of its
-    factorisation).  It reads the lower triangle of ``mass`` and leaves ``mass`` as it
-    is; a matrix that is not positive definite gives NaN in ``x``.
+    is zero by the structure of the matrix are left out: the matrix's structural
+    ``zeros`` less the entries that earlier columns fill in (:func:`factor_pattern`).
+    The generic loops subtract those products as exact zeros, so for finite entries the
+    numbers are the same to the bit but for the sign of a zero result (the loops'
+    ``-0.0 - 0.0`` gives ``+0.0``; here the ``-0.0`` stays).  The 10-DOF solve does 96 of
+    the 165 multiply-adds of its factorisation.  It reads the lower triangle of ``mass``
+    and leaves ``mass`` as it is; a matrix that is not positive definite gives NaN in
+    ``x``.
     """
     nonzero = factor_pattern(n, zeros)
 
@@ -125,7 +131,7 @@ def _cholesky_source(n: int, zeros: frozenset[tuple[int, int]] = frozenset()) ->
         "def solve_mass(mass, forcing, x):",
         f'    """Solve mass x = forcing ({n}x{n} symmetric positive definite) by Cholesky,',
         "    the operations of ``models.linalg.solve_spd_into`` unrolled (codegen), less",
-        '    the products with a structural zero of the factor (``MASS_ZEROS``)."""',
+        '    the products with a structural zero of the factor (``codegen.factor_pattern``)."""',
     ]
     for j in range(n):
         squares = [f"l{j}_{k} * l{j}_{k}" for k in range(j) if nonzero[j][k]]

@@ -142,7 +142,7 @@ def plot_dispersion(result: CampaignResult, path: str | Path) -> Path:
     )
     ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, format="png")  # whatever the name ends with
     return path
 
 

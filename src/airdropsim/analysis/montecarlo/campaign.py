@@ -117,6 +117,7 @@ def run_campaign(
     notify: Callable[[str], None] | None = None,
     prefetch: Sequence[str] = (),
     beside: tuple[str, Callable[[CampaignResult], object]] | None = None,
+    workers_done: Callable[[], None] | None = None,
 ) -> CampaignRun:
     """Run (or resume) a campaign of ``n_samples`` samples and write its files.
 
@@ -128,7 +129,9 @@ def run_campaign(
     modules (the caller's figures) to import with :data:`OUTPUT_MODULES` while the
     workers run.  ``beside``: ``(label, job)``, a job on the result (the caller's figure)
     run in a forked child while the files are written (:mod:`.beside`); the run returns
-    once it is done, and its failure raises ``RuntimeError`` naming ``label``.
+    once it is done and raises its exception.  ``workers_done()`` is called once the
+    workers have ended, before the summary and the files (the CLI stops its progress
+    bar there: its refresh thread would keep ``beside`` from forking).
 
     Raises
     ------
@@ -155,6 +158,7 @@ def run_campaign(
         return _run(
             campaign, n_samples, out, workers, scheduler, cluster, resume, until_ci,
             progress, say, notes, done, start_time, (*OUTPUT_MODULES, *prefetch), beside,
+            workers_done,
         )  # fmt: skip
     except KeyboardInterrupt:
         raise CampaignInterrupted(len(done), n_chunks) from None
@@ -200,7 +204,7 @@ def _prefetch(modules: Sequence[str]) -> threading.Thread:
 
 def _run(
     campaign, n_samples, out, workers, scheduler, cluster, resume, until_ci, progress,
-    say, notes, done, start_time, prefetch, beside,
+    say, notes, done, start_time, prefetch, beside, workers_done,
 ) -> CampaignRun:  # fmt: skip
     """The body of :func:`run_campaign`; ``done`` is filled as chunks are on disk."""
     ident_path = out / "campaign.json"
@@ -318,6 +322,8 @@ def _run(
         finally:  # no import is left half done in this process, whatever forks next
             for loader in loaders:
                 loader.join(timeout=PREFETCH_JOIN_TIMEOUT)
+    if workers_done is not None:
+        workers_done()
     n_final = n_chunks if stop_at is None else stop_at
     parts = [done[c] for c in range(n_final)]
     cols = concat_columns(parts)

@@ -449,7 +449,7 @@ def dcm_uav_chute(coords, out):
 def solve_mass(mass, forcing, x):
     """Solve mass x = forcing (10x10 symmetric positive definite) by Cholesky,
     the operations of ``models.linalg.solve_spd_into`` unrolled (codegen), less
-    the products with a structural zero of the factor (``MASS_ZEROS``)."""
+    the products with a structural zero of the factor (``codegen.factor_pattern``)."""
     s = mass[0, 0]
     if not s > 0.0:
         x[:] = math.nan
