@@ -24,6 +24,7 @@ from airdropsim.telemetry.mavlink_codec import encode_estimate, heartbeat, mavut
 from airdropsim.telemetry.tlog_io import read_tlog, write_tlog
 from airdropsim.telemetry.ulog_io import read_ulog
 from tests.integration.test_cli import CLI, assert_one_line_error
+from tests.reference.tlog_edit import rewrite_tlog
 from tests.reference.udp import free_port, wait_until_bound
 from tests.reference.ulog_writer import write_ulog
 
@@ -326,8 +327,6 @@ def test_telemetry_folder_under_a_file_is_refused_before_the_run(tmp_path):
 
 
 def test_tlog_with_a_latitude_out_of_range_is_refused(tmp_path):
-    from tests.integration.test_telemetry_io import _rewrite_tlog
-
     frame = TelemetryFrame(origin=(47.39, 8.54, 420.0))
     good = write_tlog(tmp_path / "good.tlog", series(), frame)
     count = {"n": 0}
@@ -338,11 +337,11 @@ def test_tlog_with_a_latitude_out_of_range_is_refused(tmp_path):
             if count["n"] == 12:
                 msg.lat = 2**31 - 1
 
-    only_global = _rewrite_tlog(
+    only_global = rewrite_tlog(
         good, tmp_path / "g.tlog", keep=lambda m: m.get_type() != "LOCAL_POSITION_NED"
     )
     assert len(read_tlog(only_global, frame)) == 30  # undamaged, the global positions read
-    bad = _rewrite_tlog(
+    bad = rewrite_tlog(
         good,
         tmp_path / "badlat.tlog",
         keep=lambda m: m.get_type() != "LOCAL_POSITION_NED",
@@ -362,7 +361,7 @@ def test_csv_with_a_latitude_out_of_range_is_refused(tmp_path):
     path.write_text("# origin: latitude=47.39, longitude=8.54, altitude=420\n" + "\n".join(rows))
     proc = run("estimates", str(path), "--out", "o", cwd=tmp_path)
     # was: read, the fourth estimate 11,100 km north of the others, exit 0
-    assert_one_line_error(proc, "latitude = 147.39 deg at t = 0.3 s is outside -90..90")
+    assert_one_line_error(proc, "latitude = 147.39 deg on line 6 is outside -90..90")
     path.write_text("# origin: latitude=47.39, longitude=188.54, altitude=420\n" + "\n".join(rows))
     proc = run("estimates", str(path), "--out", "o", cwd=tmp_path)
     assert_one_line_error(proc, "'# origin:': longitude = 188.54 deg is outside -180..180")

@@ -13,7 +13,6 @@ Precision of each format (the tolerances below):
 from __future__ import annotations
 
 import math
-import struct
 
 import numpy as np
 import pytest
@@ -25,9 +24,9 @@ from airdropsim.scenario.load import reference_scenario
 from airdropsim.telemetry.csv_io import read_estimates_csv
 from airdropsim.telemetry.estimate import TelemetryError, TelemetryFrame
 from airdropsim.telemetry.flight_log import simulated_telemetry, write_telemetry
-from airdropsim.telemetry.mavlink_codec import mavutil
 from airdropsim.telemetry.tlog_io import read_tlog
 from airdropsim.telemetry.ulog_io import read_ulog
+from tests.reference.tlog_edit import rewrite_tlog
 from tests.reference.ulog_writer import write_ulog
 
 F32 = 2.0**-24
@@ -86,29 +85,9 @@ def test_tlog_reads_back_to_the_same_estimates(flight):
     assert back.attitude_sigma is None and back.rate_sigma is None  # not in these messages
 
 
-def _rewrite_tlog(src, dst, keep=lambda msg: True, change=None):
-    """Copy a tlog message by message (with its arrival time), filtering or editing."""
-    conn = mavutil().mavlink_connection(str(src), dialect="common")
-    from airdropsim.telemetry.mavlink_codec import mavlink2
-
-    mav = mavlink2().MAVLink(None, srcSystem=1, srcComponent=1)
-    frames_out = []
-    while (msg := conn.recv_match()) is not None:
-        if not keep(msg):
-            continue
-        if change is not None:
-            msg = change(msg) or msg
-        frames_out.append((msg._timestamp, msg.pack(mav, force_mavlink1=False)))
-    conn.close()
-    with open(dst, "wb") as fh:
-        for stamp, buf in frames_out:
-            fh.write(struct.pack(">Q", round(stamp * 1e6)) + buf)
-    return dst
-
-
 def test_global_position_int_alone_gives_the_positions_to_its_resolution(flight, tmp_path):
     est, frame, paths = flight
-    only_global = _rewrite_tlog(
+    only_global = rewrite_tlog(
         paths["tlog"], tmp_path / "g.tlog", keep=lambda m: m.get_type() != "LOCAL_POSITION_NED"
     )
     back = read_tlog(only_global, frame)
@@ -266,7 +245,7 @@ def _backwards(msg):
 )
 def test_bad_tlog_is_refused_with_one_line(flight, tmp_path, keep, change, fragment):
     _, frame, paths = flight
-    bad = _rewrite_tlog(paths["tlog"], tmp_path / "bad.tlog", keep, change)
+    bad = rewrite_tlog(paths["tlog"], tmp_path / "bad.tlog", keep, change)
     with pytest.raises(TelemetryError) as info:
         read_tlog(bad, frame)
     assert fragment in str(info.value) and "\n" not in str(info.value)

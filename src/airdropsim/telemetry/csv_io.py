@@ -236,7 +236,7 @@ def read_estimates_csv(path: str | Path, frame: TelemetryFrame | None = None) ->
                 "'# origin:' line"
             )
         geo = stack(pos_names).T
-        check_geodetic(geo[0], geo[1], src, (pos_names[0], pos_names[1]), cols["t"])
+        check_geodetic(geo[0], geo[1], src, (pos_names[0], pos_names[1]), lines=lines)
         pos = np.column_stack(frames.geodetic_to_ground(*geo, origin, psi))
     vel_names = _pick(table, src, "velocity")
     vel = stack(vel_names)

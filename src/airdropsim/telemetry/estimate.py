@@ -64,18 +64,20 @@ class TelemetryFrame:
         return cls(float(scenario.deployment.track_heading), origin)
 
 
-def check_geodetic(lat, lon, source: str, names: tuple[str, str], t=None) -> None:
+def check_geodetic(lat, lon, source: str, names: tuple[str, str], t=None, lines=None) -> None:
     """Refuse a latitude outside [-90, 90] deg or a longitude outside [-180, 180] deg
     (a damaged field, or INT32_MAX, MAVLink's 'unknown'), which the geodetic conversion
     would turn into a position thousands of kilometres away, and a non-finite one;
-    ``names``: the two fields' names in the source, ``t`` (s): the rows' times, for the
-    message."""
+    ``names``: the two fields' names in the source; for the message, the rows' file
+    ``lines`` (a text file's) or else their times ``t`` (s)."""
     for values, name, bound in ((lat, names[0], 90.0), (lon, names[1], 180.0)):
         a = np.atleast_1d(np.asarray(values, dtype=float))
         bad = np.flatnonzero(~(np.abs(a) <= bound))
         if bad.size:
             i = int(bad[0])
             at = "" if t is None else f" at t = {float(np.atleast_1d(t)[i]):.6g} s"
+            if lines is not None:
+                at = f" on line {int(np.atleast_1d(lines)[i])}"
             rule = f"is outside -{bound:g}..{bound:g}" if np.isfinite(a[i]) else "is not finite"
             raise TelemetryError(f"{source}: {name} = {a[i]:.7g} deg{at} {rule}")
 
