@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import json
 import multiprocessing
-import os
 import subprocess
 import sys
 import threading
@@ -108,20 +107,40 @@ def test_a_failing_run_joins_the_import_thread_before_it_raises(
     assert figure_module in sys.modules  # the thread ran to its end
 
 
+#: A campaign whose beside job writes its process id and the result's sample indices; in
+#: a fresh interpreter, as the CLI runs (a test runner's worker may hold other threads,
+#: which keep the job in line).
+_BESIDE_CAMPAIGN = """
+import json, os, sys, threading
+from pathlib import Path
+from airdropsim.analysis import montecarlo as mc
+from airdropsim.scenario.load import reference_scenario
+
+tmp = Path(sys.argv[1])
+
+def job(result):
+    index = [int(i) for i in result.columns["index"]]
+    (tmp / "beside.json").write_text(json.dumps({"pid": os.getpid(), "index": index}))
+
+camp = mc.Campaign(reference_scenario(), 5, chunk_size=2)
+run = mc.run_campaign(camp, 4, tmp / "out", workers=2, beside=("the test file", job))
+print(json.dumps({"driver": os.getpid(), "index": [int(i) for i in run.result.columns["index"]]}))
+"""
+
+
 def test_the_beside_job_sees_the_whole_result_in_another_process(tmp_path):
-    out = tmp_path / "out"
-
-    def job(result):
-        (tmp_path / "beside.json").write_text(
-            json.dumps({"pid": os.getpid(), "index": [int(i) for i in result.columns["index"]]})
-        )
-
-    camp = mc.Campaign(reference_scenario(), 5, chunk_size=2)
-    run = mc.run_campaign(camp, 4, out, workers=2, beside=("the test file", job))
+    done = subprocess.run(
+        [sys.executable, "-c", _BESIDE_CAMPAIGN, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr
+    driver = json.loads(done.stdout.strip().splitlines()[-1])
     seen = json.loads((tmp_path / "beside.json").read_text())
-    assert seen["index"] == [0, 1, 2, 3] == list(run.result.columns["index"])
-    assert seen["pid"] != os.getpid()
-    assert (out / "samples.csv").is_file()
+    assert seen["index"] == [0, 1, 2, 3] == driver["index"]
+    assert seen["pid"] != driver["driver"]
+    assert (tmp_path / "out" / "samples.csv").is_file()
 
 
 def test_a_failing_beside_job_is_raised_after_the_files_are_written(tmp_path):

@@ -1,125 +1,165 @@
 """A job run beside a campaign's files (``analysis/montecarlo/beside.py``): in a forked
-child when that is safe, in line otherwise, and its failure raised in the driver."""
+child when that is safe, in line otherwise, and its failure raised in the driver.
+
+The fork is made only in a process without other Python threads, which a test runner's
+worker (after other test files) need not be, so the forking cases run in a fresh
+interpreter of their own (:data:`CASES`); the in-line cases start a thread themselves.
+"""
 
 from __future__ import annotations
 
-import errno
+import json
 import os
-import signal
+import subprocess
+import sys
 import threading
-import time
-from pathlib import Path
 
 import pytest
 
 from airdropsim.analysis.montecarlo.beside import start_beside
 
+#: Each case runs in a fresh interpreter and prints one JSON line of what it saw.
+CASES = r"""
+import errno, json, os, signal, sys, threading, time
+from pathlib import Path
+from airdropsim.analysis.montecarlo.beside import start_beside
 
-def _write_pid(path: Path) -> None:
+case, tmp = sys.argv[1], Path(sys.argv[2])
+seen = {"threads": threading.active_count(), "driver": os.getpid()}
+
+def write_pid(path):
     path.write_text(str(os.getpid()))
+
+def fail(_arg):
+    raise ValueError("no ink left")
+
+def disk_full(_arg):
+    raise OSError(errno.ENOSPC, "No space left on device", "dispersion.png")
+
+def interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+if case == "once":
+    job = start_beside("the test file", write_pid, tmp / "pid.txt")
+    seen["forked"] = job.pid is not None
+    job.wait()
+    seen["child"] = int((tmp / "pid.txt").read_text())
+    seen["reaped"] = job.pid is None
+    job.wait()  # a second wait neither blocks nor runs it again
+elif case in ("bug", "oserror"):
+    job = start_beside("the dispersion figure", fail if case == "bug" else disk_full, None)
+    seen["forked"] = job.pid is not None
+    try:
+        job.wait()
+    except Exception as err:
+        seen["raised"] = [type(err).__name__, str(err), getattr(err, "errno", None),
+                          getattr(err, "filename", None)]
+elif case == "killed":
+    job = start_beside("the dispersion figure", lambda _a: os.kill(os.getpid(), 9), None)
+    seen["forked"] = job.pid is not None
+    try:
+        job.wait()
+    except RuntimeError as err:
+        seen["raised"] = str(err)
+elif case in ("interrupted", "cancelled"):
+    job = start_beside("a slow job", lambda _a: time.sleep(30), None)
+    seen["forked"] = job.pid is not None
+    pid, t0 = job.pid, time.perf_counter()
+    if case == "interrupted":  # Ctrl-C while the driver waits
+        signal.signal(signal.SIGALRM, interrupt)
+        signal.setitimer(signal.ITIMER_REAL, 0.2)
+        try:
+            job.wait()
+        except KeyboardInterrupt:
+            seen["raised"] = "KeyboardInterrupt"
+    else:
+        job.cancel()
+        job.cancel()  # idempotent
+    seen["seconds"] = time.perf_counter() - t0
+    try:
+        os.kill(pid, 0)
+        seen["reaped"] = False
+    except ProcessLookupError:
+        seen["reaped"] = True
+print(json.dumps(seen))
+"""
+
+
+def _run(case: str, tmp_path) -> tuple[dict, str]:
+    done = subprocess.run(
+        [sys.executable, "-c", CASES, case, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    seen = json.loads(done.stdout.strip().splitlines()[-1])
+    assert seen["threads"] == 1 and seen["forked"], seen  # the case tests the fork
+    return seen, done.stderr
 
 
 def test_the_job_runs_once_in_a_child_process_and_is_done_when_waited_for(tmp_path):
+    seen, _ = _run("once", tmp_path)
+    assert seen["child"] not in (seen["driver"], 0)
+    assert seen["reaped"]
+
+
+def test_a_bug_in_the_job_is_raised_in_the_driver_with_its_traceback_on_stderr(tmp_path):
+    seen, err = _run("bug", tmp_path)
+    assert seen["raised"][:2] == ["ValueError", "no ink left"]  # as the job raised it
+    assert "Traceback" in err
+
+
+def test_an_oserror_of_the_job_comes_back_as_itself_for_the_one_line_message(tmp_path):
+    """A full disk: the CLI's one line and exit 2, as when the figure is drawn in line."""
+    seen, err = _run("oserror", tmp_path)
+    assert seen["raised"][0] == "OSError"
+    assert seen["raised"][2:] == [28, "dispersion.png"]  # ENOSPC, the file
+    assert "Traceback" not in err
+
+
+def test_a_child_that_dies_is_reported_naming_the_job(tmp_path):
+    seen, _ = _run("killed", tmp_path)
+    assert "the dispersion figure failed (in its child process)" in seen["raised"]
+    assert "ended with -9" in seen["raised"]
+
+
+def test_an_interruption_while_waiting_ends_the_child_at_once(tmp_path):
+    """Ctrl-C in the driver during ``wait`` kills and reaps the child, not waits 30 s."""
+    seen, _ = _run("interrupted", tmp_path)
+    assert seen["raised"] == "KeyboardInterrupt"
+    assert seen["seconds"] < 5.0 and seen["reaped"]
+
+
+def test_cancel_ends_a_running_child_at_once(tmp_path):
+    seen, _ = _run("cancelled", tmp_path)
+    assert seen["seconds"] < 5.0 and seen["reaped"]
+
+
+@pytest.fixture
+def other_thread():
+    """A thread alive beside the test: a fork would leave its locks held in the child."""
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait)
+    thread.start()
+    yield thread
+    stop.set()
+    thread.join()
+
+
+def test_with_another_thread_alive_the_job_runs_in_line_when_waited_for(tmp_path, other_thread):
     out = tmp_path / "pid.txt"
-    job = start_beside("the test file", _write_pid, out)
-    assert job.pid is not None
-    job.wait()
-    assert int(out.read_text()) not in (os.getpid(), 0)
+    job = start_beside("the test file", lambda path: path.write_text(str(os.getpid())), out)
     assert job.pid is None
-    job.wait()  # a second wait neither blocks nor runs it again
-    assert int(out.read_text()) != os.getpid()
+    assert not out.exists()  # not before the files: when waited for, as before
+    job.wait()
+    assert int(out.read_text()) == os.getpid()
 
 
-def test_a_failing_job_raises_its_own_exception_in_the_driver(capfd):
-    """As the job would in line: a bug with its traceback on stderr, an ``OSError``
-    (a full disk) as itself, for the CLI's one-line message."""
-
+def test_an_in_line_failure_raises_its_own_exception(other_thread):
     def fail(_arg):
         raise ValueError("no ink left")
 
     job = start_beside("the dispersion figure", fail, None)
     with pytest.raises(ValueError, match="no ink left"):
         job.wait()
-    assert "Traceback" in capfd.readouterr().err
-
-    def disk_full(_arg):
-        raise OSError(errno.ENOSPC, "No space left on device", "dispersion.png")
-
-    job = start_beside("the dispersion figure", disk_full, None)
-    with pytest.raises(OSError) as caught:
-        job.wait()
-    assert (caught.value.errno, caught.value.filename) == (errno.ENOSPC, "dispersion.png")
-    assert "Traceback" not in capfd.readouterr().err
-
-
-def test_a_child_that_dies_is_reported_naming_the_job():
-    job = start_beside("the dispersion figure", lambda _arg: os.kill(os.getpid(), 9), None)
-    with pytest.raises(RuntimeError, match=r"the dispersion figure failed .*ended with -9"):
-        job.wait()
-
-
-def test_an_interruption_while_waiting_ends_the_child_at_once():
-    """Ctrl-C in the driver during ``wait`` kills and reaps the child, not waits for it."""
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    job = start_beside("a slow job", lambda _arg: time.sleep(30), None)
-    pid = job.pid
-    previous = signal.signal(signal.SIGALRM, interrupt)
-    t0 = time.perf_counter()
-    try:
-        signal.setitimer(signal.ITIMER_REAL, 0.2)
-        with pytest.raises(KeyboardInterrupt):
-            job.wait()
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-    assert time.perf_counter() - t0 < 5.0
-    with pytest.raises(ProcessLookupError):
-        os.kill(pid, 0)  # reaped
-
-
-def test_with_another_thread_alive_the_job_runs_in_line_when_waited_for(tmp_path):
-    """A fork would leave the other thread's locks held in the child: no fork then."""
-    out = tmp_path / "pid.txt"
-    stop = threading.Event()
-    other = threading.Thread(target=stop.wait)
-    other.start()
-    try:
-        job = start_beside("the test file", _write_pid, out)
-        assert job.pid is None
-        assert not out.exists()  # not before the files: when waited for, as before
-        job.wait()
-        assert int(out.read_text()) == os.getpid()
-    finally:
-        stop.set()
-        other.join()
-
-
-def test_an_in_line_failure_raises_its_own_exception():
-    stop = threading.Event()
-    other = threading.Thread(target=stop.wait)
-    other.start()
-    try:
-
-        def fail(_arg):
-            raise ValueError("no ink left")
-
-        job = start_beside("the dispersion figure", fail, None)
-        with pytest.raises(ValueError, match="no ink left"):
-            job.wait()
-    finally:
-        stop.set()
-        other.join()
-
-
-def test_cancel_ends_a_running_child_at_once():
-    job = start_beside("a slow job", lambda _arg: time.sleep(60), None)
-    pid = job.pid
-    t0 = time.perf_counter()
-    job.cancel()
-    assert time.perf_counter() - t0 < 5.0
-    with pytest.raises(ProcessLookupError):
-        os.kill(pid, 0)  # reaped, not a zombie
-    job.cancel()  # idempotent
