@@ -27,6 +27,7 @@ from airdropsim.analysis.montecarlo import campaign as campaign_module
 from airdropsim.analysis.montecarlo.chunks import ChunkTask
 from airdropsim.analysis.montecarlo.executors import _InProcess, _Pool
 from airdropsim.scenario.load import reference_scenario
+from tests.integration.test_cli import assert_one_line_error, run
 
 MODULE = "figure_module_for_test"
 
@@ -187,3 +188,13 @@ def test_the_cli_draws_its_figure_in_a_child_with_its_progress_bar_on(tmp_path):
     assert "beside: forked" in done.stderr
     assert (out / "dispersion.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(out.glob("*.tmp"))
+
+
+def test_a_figure_that_cannot_be_written_is_one_line_naming_it_with_the_files_written(tmp_path):
+    """A folder where the figure goes: the child's ``OSError`` comes back as itself and
+    names the figure's own path (not its temporary name), exit 2, no traceback."""
+    out = tmp_path / "mc"
+    (out / "dispersion.png").mkdir(parents=True)
+    proc = run("montecarlo", "--samples", "8", "--chunk-size", "4", "--quiet", "--out", str(out))
+    assert_one_line_error(proc, f"{out / 'dispersion.png'}: Is a directory")
+    assert (out / "samples.csv").is_file() and not list(out.glob("*.tmp"))

@@ -92,10 +92,14 @@ def _figure_job(out: Path):
         from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
         from airdropsim.results.campaign import TMP_SUFFIX
 
+        path = out / DEFAULT_NAME
         tmp = out / f"{DEFAULT_NAME}.{os.getpid()}{TMP_SUFFIX}"
         try:
             plot_dispersion(result, tmp)
-            os.replace(tmp, out / DEFAULT_NAME)
+            try:
+                os.replace(tmp, path)
+            except OSError as err:  # named by the file the user sees (a folder there, say)
+                raise OSError(err.errno, err.strerror, str(path)) from None
         finally:
             tmp.unlink(missing_ok=True)
 
