@@ -13,7 +13,7 @@ import signal
 import numpy as np
 import pytest
 
-from airdropsim.results.campaign import TMP_SUFFIX, _atomic_write, read_chunk, write_chunk
+from airdropsim.results.campaign import TMP_SUFFIX, atomic_write, read_chunk, write_chunk
 
 
 @pytest.fixture
@@ -33,7 +33,7 @@ def test_an_interrupt_during_a_write_is_delivered_once_the_file_is_in_place(
 
     path = tmp_path / "file.bin"
     with pytest.raises(KeyboardInterrupt):
-        _atomic_write(path, writer)
+        atomic_write(path, writer)
     assert path.read_bytes() == b"first half, second half"
     assert not list(tmp_path.glob(f"*{TMP_SUFFIX}"))
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored

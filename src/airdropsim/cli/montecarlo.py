@@ -83,25 +83,14 @@ def _stop_bar(bar) -> None:
 
 def _figure_job(out: Path):
     """The dispersion figure of a campaign's result into ``out`` (drawn beside its files,
-    and renamed into place when whole: a run ended while it draws leaves no part of it
-    under its name)."""
+    and written as they are: ``results.campaign.atomic_write``, so a run ended while it
+    draws leaves no part of it under its name)."""
 
     def draw(result) -> None:
-        import os
-
         from airdropsim.report.dispersion_plot import DEFAULT_NAME, plot_dispersion
-        from airdropsim.results.campaign import TMP_SUFFIX
+        from airdropsim.results.campaign import atomic_write
 
-        path = out / DEFAULT_NAME
-        tmp = out / f"{DEFAULT_NAME}.{os.getpid()}{TMP_SUFFIX}"
-        try:
-            plot_dispersion(result, tmp)
-            try:
-                os.replace(tmp, path)
-            except OSError as err:  # named by the file the user sees (a folder there, say)
-                raise OSError(err.errno, err.strerror, str(path)) from None
-        finally:
-            tmp.unlink(missing_ok=True)
+        atomic_write(out / DEFAULT_NAME, lambda fh: plot_dispersion(result, fh))
 
     return draw
 

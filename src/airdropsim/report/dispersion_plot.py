@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -29,9 +30,10 @@ DPI = 150
 ELLIPSE_STYLES = {1: ("tab:blue", "-"), 2: ("tab:blue", "--"), 3: ("tab:blue", ":")}
 
 
-def plot_dispersion(result: CampaignResult, path: str | Path) -> Path:
-    """Write the dispersion figure of ``result`` to ``path`` (PNG)."""
-    path = Path(path)
+def plot_dispersion(result: CampaignResult, path: str | Path | BinaryIO) -> Path | BinaryIO:
+    """Write the dispersion figure of ``result`` to ``path`` (PNG), or into a binary file
+    open for writing; return where it went."""
+    path = path if hasattr(path, "write") else Path(path)
     sm = result.summary
     cols = result.columns
     ok = result.ok()
@@ -142,7 +144,7 @@ def plot_dispersion(result: CampaignResult, path: str | Path) -> Path:
     )
     ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI, format="png")  # whatever the name ends with
+    fig.savefig(path, dpi=DPI, format="png")
     return path
 
 

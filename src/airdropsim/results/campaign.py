@@ -41,6 +41,7 @@ __all__ = [
     "SAMPLE_COLUMNS",
     "TMP_SUFFIX",
     "CampaignResult",
+    "atomic_write",
     "ChunkFileError",
     "chunk_path",
     "concat_columns",
@@ -112,7 +113,7 @@ def write_chunk(path: str | Path, columns: dict[str, np.ndarray], meta: dict[str
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays = {f"col:{k}": _plain(v) for k, v in columns.items()}
     arrays["meta"] = np.array(json.dumps(meta))
-    _atomic_write(path, lambda fh: np.savez(fh, **arrays))
+    atomic_write(path, lambda fh: np.savez(fh, **arrays))
     return path
 
 
@@ -147,10 +148,12 @@ def _interrupts_deferred():
             signal.raise_signal(sig)
 
 
-def _atomic_write(path: Path, write) -> None:
+def atomic_write(path: Path, write) -> None:
     """``write(fh)`` into a temporary file beside ``path``, flushed to disk, then renamed
     over ``path``: a reader sees the old file or the whole new one, never a part.  An
-    interrupt during the write is delivered when the file is in place."""
+    interrupt during the write is delivered when the file is in place.  A rename that
+    fails (a folder at ``path``, say) is an ``OSError`` naming ``path``, the file the
+    user knows, not the temporary one."""
     tmp = path.with_name(f"{path.name}.{os.getpid()}{TMP_SUFFIX}")
     with _interrupts_deferred():
         try:
@@ -158,7 +161,10 @@ def _atomic_write(path: Path, write) -> None:
                 write(fh)
                 fh.flush()
                 os.fsync(fh.fileno())
-            os.replace(tmp, path)
+            try:
+                os.replace(tmp, path)
+            except OSError as err:
+                raise OSError(err.errno, err.strerror, str(path)) from None
         except BaseException:
             tmp.unlink(missing_ok=True)
             raise
@@ -257,7 +263,7 @@ def write_samples_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
     w.writerow(names)
     w.writerows(zip(*(_csv_cells(columns[k]) for k in names), strict=True))
     data = buf.getvalue().encode("utf-8")
-    _atomic_write(path, lambda fh: fh.write(data))
+    atomic_write(path, lambda fh: fh.write(data))
     return path
 
 
@@ -280,7 +286,7 @@ def write_json(path: str | Path, payload: dict[str, Any]) -> Path:
     """JSON with NaN written as null (strict JSON)."""
     path = Path(path)
     text = json.dumps(_finite(payload), indent=2, allow_nan=False) + "\n"
-    _atomic_write(path, lambda fh: fh.write(text.encode()))
+    atomic_write(path, lambda fh: fh.write(text.encode()))
     return path
 
 
