@@ -8,12 +8,14 @@ drawn), at the scenario tolerances (RK45, rtol = atol = 1e-6):
 * ``descent-only`` (end point ``folded_fall``): the 10-DOF multibody descent under the
   canopy with six canopy modes to the release point, the release detection, the
   mechanism delay and the folded fall to the ground;
+* ``turbulent``: the descent-only campaign with ``wind.turbulence = "moderate"`` (each
+  sample its own seeded Dryden table, ``models/air.py``);
 * ``mission`` (end point ``level_flight``): ejection, line stretch, inflation, descent,
   release, mechanism delay, wing deployment and pull-up to verified level flight
   (``analysis/mission_samples.py``).
 
-The speed issue asks 1,000 descent-only samples per second on 2 cores and the mission rate
-at 0.6 times the descent-only rate.
+The speed issue asks 1,000 descent-only samples per second on 2 cores, 500 turbulent ones,
+and the mission rate at 0.6 times the descent-only rate.
 
 Prints for each, after a warm-up (numba compilation or cache load excluded):
 
@@ -45,6 +47,13 @@ import numpy as np
 
 from airdropsim.analysis import montecarlo as mc
 from airdropsim.scenario.load import reference_scenario
+
+#: (``--set`` overrides of the reference scenario, end point, label) of each campaign.
+CASES = (
+    ([], "folded_fall", "descent-only"),
+    (['wind.turbulence="moderate"'], "folded_fall", "turbulent"),
+    ([], "level_flight", "mission"),
+)
 
 
 def _batch(campaign, n, tmp, args, label):
@@ -111,10 +120,10 @@ def main() -> None:
     args = parser.parse_args()
     cores = os.cpu_count() or 1
     print(f"cores: {cores}; load average before the run: {os.getloadavg()[0]:.2f}")
-    scenario = reference_scenario()
     rates = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for end_point, label in (("folded_fall", "descent-only"), ("level_flight", "mission")):
+        for overrides, end_point, label in CASES:
+            scenario = reference_scenario(overrides)
             campaign = mc.Campaign(
                 scenario, args.seed, end_point=end_point, chunk_size=args.chunk_size
             )
@@ -126,11 +135,12 @@ def main() -> None:
                 f"({rate / rate_s / cores:.0f}x per core)"
             )
             rates[label] = rate
-    d, m = rates["descent-only"], rates["mission"]
+    d, u, m = rates["descent-only"], rates["turbulent"], rates["mission"]
     # the speed issue's targets ("Monte Carlo at 1,000 full-model samples per second")
     print(
         f"target : descent-only >= 1000 samples/s on 2 cores -> {'met' if d >= 1000 else 'NOT met'}"
     )
+    print(f"target : turbulent >= 500 samples/s on 2 cores -> {'met' if u >= 500 else 'NOT met'}")
     print(
         f"target : level-flight missions at >= 0.6 x the descent-only rate: {m:.0f} / {d:.0f} "
         f"= {m / d:.2f} -> {'met' if m >= 0.6 * d else 'NOT met'}"

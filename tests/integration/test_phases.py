@@ -22,7 +22,7 @@ import pytest
 from airdropsim.analysis.mission import analyse_mission
 from airdropsim.analysis.pullup import simulate_pullup
 from airdropsim.integrate.mission import run_mission
-from airdropsim.report.mission_plot import write_mission
+from airdropsim.report.outputs import write_mission
 from airdropsim.results.mission import GROUND_IMPACT, PHASE_CODES, PHASES
 from airdropsim.results.trajectory import read_csv
 from airdropsim.scenario.load import reference_scenario

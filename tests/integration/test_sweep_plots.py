@@ -128,5 +128,7 @@ def test_sweep_plots_import_only_results():
         elif isinstance(node, ast.Import):
             imported.update(alias.name for alias in node.names)
     ours = {m for m in imported if m.split(".")[0] == "airdropsim"}
-    assert ours and all(m.startswith("airdropsim.results") for m in ours), ours
+    # results, and the report layer's file-name helper (no physics in either)
+    allowed = ("airdropsim.results", "airdropsim.report.paths")
+    assert ours and all(m.startswith(allowed) for m in ours), ours
     assert "matplotlib.pyplot" not in imported

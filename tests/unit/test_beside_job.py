@@ -1,5 +1,6 @@
-"""A job run beside a campaign's files (``analysis/montecarlo/beside.py``): in a forked
-child when that is safe, in line otherwise, and its failure raised in the driver.
+"""A job run beside the process's work (``analysis/beside.py``): in a forked child when
+that is safe, in line otherwise, and its failure raised in the driver; a prepared job
+(forked before its argument exists) imports its modules in the child and runs once given.
 
 The fork is made only in a process without other Python threads, which a test runner's
 worker (after other test files) need not be, so the forking cases run in a fresh
@@ -16,13 +17,13 @@ import threading
 
 import pytest
 
-from airdropsim.analysis.montecarlo.beside import start_beside
+from airdropsim.analysis.beside import prepare_beside, start_beside
 
 #: Each case runs in a fresh interpreter and prints one JSON line of what it saw.
 CASES = r"""
 import errno, json, os, signal, sys, threading, time
 from pathlib import Path
-from airdropsim.analysis.montecarlo.beside import start_beside
+from airdropsim.analysis.beside import prepare_beside, start_beside
 
 case, tmp = sys.argv[1], Path(sys.argv[2])
 seen = {"threads": threading.active_count(), "driver": os.getpid()}
@@ -75,6 +76,59 @@ elif case in ("interrupted", "cancelled"):
     else:
         job.cancel()
         job.cancel()  # idempotent
+    seen["seconds"] = time.perf_counter() - t0
+    try:
+        os.kill(pid, 0)
+        seen["reaped"] = False
+    except ProcessLookupError:
+        seen["reaped"] = True
+elif case == "prepared":
+    def report(path):  # the module was imported by the child itself, before the job
+        path.write_text(json.dumps([os.getpid(), "xml.dom.minidom" in sys.modules]))
+    job = prepare_beside("the test file", report, imports=("xml.dom.minidom",))
+    seen["forked"] = job.pid is not None
+    time.sleep(0.2)
+    seen["ran_before_given"] = (tmp / "seen.json").exists()
+    job.give(tmp / "seen.json")
+    job.wait()
+    seen["child"], seen["imported_in_child"] = json.loads((tmp / "seen.json").read_text())
+    seen["imported_here"] = "xml.dom.minidom" in sys.modules
+    seen["reaped"] = job.pid is None
+elif case == "never_given":
+    job = prepare_beside("the test file", lambda path: path.write_text("ran"))
+    seen["forked"] = job.pid is not None
+    pid = job.pid
+    job.wait()  # ends the waiting child: it runs nothing
+    seen["ran"] = any(tmp.iterdir())
+    seen["reaped"] = job.pid is None and not os.path.exists(f"/proc/{pid}")
+elif case == "prepared_bug":
+    job = prepare_beside("the trajectory figure", fail)
+    seen["forked"] = job.pid is not None
+    job.give(b"x" * (1 << 21))  # more than a pipe holds: written while the child reads
+    try:
+        job.wait()
+    except ValueError as err:
+        seen["raised"] = str(err)
+elif case == "died_before_given":
+    job = prepare_beside("the trajectory figure", write_pid)
+    seen["forked"] = job.pid is not None
+    os.kill(job.pid, signal.SIGKILL)
+    time.sleep(0.2)
+    job.give(b"x" * (1 << 21))  # no reader: not an error here
+    try:
+        job.wait()
+    except RuntimeError as err:
+        seen["raised"] = str(err)
+elif case == "left_block":
+    t0 = time.perf_counter()
+    try:
+        with prepare_beside("a slow job", lambda _a: time.sleep(30)) as job:
+            seen["forked"] = job.pid is not None
+            pid = job.pid
+            job.give(None)
+            raise ValueError("the run failed")
+    except ValueError:
+        pass
     seen["seconds"] = time.perf_counter() - t0
     try:
         os.kill(pid, 0)
@@ -136,6 +190,35 @@ def test_cancel_ends_a_running_child_at_once(tmp_path):
     assert seen["seconds"] < 5.0 and seen["reaped"]
 
 
+def test_a_prepared_job_imports_its_modules_in_the_child_and_runs_once_given(tmp_path):
+    seen, _ = _run("prepared", tmp_path)
+    assert not seen["ran_before_given"]
+    assert seen["child"] != seen["driver"]
+    assert seen["imported_in_child"] and not seen["imported_here"]
+    assert seen["reaped"]
+
+
+def test_a_prepared_job_never_given_runs_nothing_and_its_child_ends(tmp_path):
+    seen, _ = _run("never_given", tmp_path)
+    assert not seen["ran"] and seen["reaped"]
+
+
+def test_a_prepared_job_that_fails_on_a_large_argument_raises_in_the_driver(tmp_path):
+    seen, _ = _run("prepared_bug", tmp_path)
+    assert seen["raised"] == "no ink left"
+
+
+def test_a_prepared_child_that_died_is_reported_when_waited_for_not_when_given(tmp_path):
+    seen, _ = _run("died_before_given", tmp_path)
+    assert "the trajectory figure failed (in its child process)" in seen["raised"]
+    assert "ended with -9" in seen["raised"]
+
+
+def test_leaving_its_with_block_on_an_error_ends_a_prepared_child_at_once(tmp_path):
+    seen, _ = _run("left_block", tmp_path)
+    assert seen["seconds"] < 5.0 and seen["reaped"]
+
+
 @pytest.fixture
 def other_thread():
     """A thread alive beside the test: a fork would leave its locks held in the child."""
@@ -163,3 +246,18 @@ def test_an_in_line_failure_raises_its_own_exception(other_thread):
     job = start_beside("the dispersion figure", fail, None)
     with pytest.raises(ValueError, match="no ink left"):
         job.wait()
+
+
+def test_with_another_thread_alive_a_prepared_job_runs_in_line_when_waited_for(
+    tmp_path, other_thread
+):
+    out = tmp_path / "pid.txt"
+    job = prepare_beside("the test file", lambda path: path.write_text(str(os.getpid())))
+    assert job.pid is None
+    job.give(out)
+    assert not out.exists()  # when waited for
+    job.wait()
+    assert int(out.read_text()) == os.getpid()
+    never = prepare_beside("the test file", lambda path: path.write_text("ran"))
+    never.wait()  # never given: nothing runs
+    never.cancel()

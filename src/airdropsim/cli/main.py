@@ -153,21 +153,24 @@ def simulate(
             )
         exit_if_failed(traj)
         return
-    from airdropsim.analysis.descent import analyse_descent
-    from airdropsim.analysis.outcome import descent_cause
-    from airdropsim.cli.mission import exit_if_failed, print_cause
-    from airdropsim.integrate.simulate import simulate as run_simulation
-    from airdropsim.report.outputs import write_simulation
+    from airdropsim.report.outputs import prepare_figure, write_simulation
 
-    watch_compilation()
-    try:
-        traj = run_simulation(s, model, engine=engine)
-    except ValueError as err:  # --engine batch with a method other than RK45
-        raise InputError(str(err)) from None
-    analysis = analyse_descent(traj, s)
-    cause = descent_cause(traj, s)
-    traj.summary["cause"] = None if cause is None else cause.to_dict()
-    paths = write_simulation(traj, out, analysis=analysis)
+    with prepare_figure("trajectory.png") as figure:  # its process loads matplotlib now
+        from airdropsim.analysis.descent import analyse_descent
+        from airdropsim.analysis.outcome import descent_cause
+        from airdropsim.integrate.simulate import simulate as run_simulation
+
+        watch_compilation()
+        try:
+            traj = run_simulation(s, model, engine=engine)
+        except ValueError as err:  # --engine batch with a method other than RK45
+            raise InputError(str(err)) from None
+        analysis = analyse_descent(traj, s)
+        cause = descent_cause(traj, s)
+        traj.summary["cause"] = None if cause is None else cause.to_dict()
+        paths = write_simulation(traj, out, analysis=analysis, figure=figure)
+    from airdropsim.cli.mission import exit_if_failed, print_cause
+
     sm = traj.summary
     end = sm["end_state"]
     settled = (

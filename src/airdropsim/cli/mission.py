@@ -52,24 +52,26 @@ def simulate_mission(s: Scenario, model: str, out: Path, engine: str = "auto") -
     its cause (``analysis.outcome``; also ``cause`` in summary.json); the caller exits
     with 1 (:func:`exit_if_failed`).
     """
-    from rich.table import Table
-
-    from airdropsim.analysis.mission import analyse_mission
-    from airdropsim.integrate.mission import resolve_engine, run_mission
-    from airdropsim.report.mission_plot import write_mission
+    from airdropsim.report.outputs import prepare_figure, write_mission
     from airdropsim.scenario.inflated_state import load_inflated_state
 
     if s.inflation.external_state:
         load_inflated_state(s.inflation.external_state)  # bad file: one line, before the run
-    try:
-        engine = resolve_engine(s, engine)
-    except ValueError as err:
-        raise InputError(str(err)) from None
-    watch_compilation()
-    result = run_mission(s, model, engine=engine)
-    analysis = analyse_mission(result, s).to_dict()
-    result.trajectory.summary["cause"] = analysis["cause"]
-    paths = write_mission(result.trajectory, out, analysis)
+    with prepare_figure("mission.png") as figure:  # its process loads matplotlib now
+        from airdropsim.analysis.mission import analyse_mission
+        from airdropsim.integrate.mission import resolve_engine, run_mission
+
+        try:
+            engine = resolve_engine(s, engine)
+        except ValueError as err:
+            raise InputError(str(err)) from None
+        watch_compilation()
+        result = run_mission(s, model, engine=engine)
+        analysis = analyse_mission(result, s).to_dict()
+        result.trajectory.summary["cause"] = analysis["cause"]
+        paths = write_mission(result.trajectory, out, analysis, figure=figure)
+    from rich.table import Table
+
     table = Table(title=f"mission ({model}): outcome {result.outcome}")
     for col in ("phase", "t start (s)", "t end (s)", "height (m)", "x (m)", "speed (m/s)"):
         table.add_column(col, justify="right" if col != "phase" else "left")
@@ -137,18 +139,20 @@ def simulate_external(s: Scenario, model: str, out: Path, engine: str = "auto") 
 
     Returns the descent trajectory.
     """
-    from airdropsim.analysis.descent import analyse_descent
-    from airdropsim.analysis.outcome import descent_cause
-    from airdropsim.integrate.simulate import descent_from_inflated_state
-    from airdropsim.report.outputs import write_simulation
+    from airdropsim.report.outputs import prepare_figure, write_simulation
     from airdropsim.scenario.inflated_state import load_inflated_state
 
     load_inflated_state(s.inflation.external_state)  # bad file: one line, before the run
-    watch_compilation()
-    traj = descent_from_inflated_state(s, model, engine)
-    cause = descent_cause(traj, s)
-    traj.summary["cause"] = None if cause is None else cause.to_dict()
-    paths = write_simulation(traj, out, analysis=analyse_descent(traj, s))
+    with prepare_figure("trajectory.png") as figure:  # its process loads matplotlib now
+        from airdropsim.analysis.descent import analyse_descent
+        from airdropsim.analysis.outcome import descent_cause
+        from airdropsim.integrate.simulate import descent_from_inflated_state
+
+        watch_compilation()
+        traj = descent_from_inflated_state(s, model, engine)
+        cause = descent_cause(traj, s)
+        traj.summary["cause"] = None if cause is None else cause.to_dict()
+        paths = write_simulation(traj, out, analysis=analyse_descent(traj, s), figure=figure)
     sm = traj.summary
     end = sm["end_state"]
     console.print(

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from matplotlib.lines import Line2D
 
+from airdropsim.report.paths import output_path
 from airdropsim.report.plots import (
     COMPARISON_FIGSIZE,
     DEFAULT_COMPARISON_NAME,
@@ -29,7 +30,6 @@ from airdropsim.report.plots import (
     _has,
     _label,
     _new_figure,
-    _output_path,
     _pad_limits,
     _save,
     _summary_number,
@@ -79,7 +79,7 @@ def plot_model_comparison(trajs: Mapping[str, Trajectory], path: str | Path) -> 
         raise ValueError("plot_model_comparison needs at least one trajectory")
     for traj in trajs.values():
         _check(traj)
-    out = _output_path(path, DEFAULT_COMPARISON_NAME)
+    out = output_path(path, DEFAULT_COMPARISON_NAME)
 
     fig = _new_figure(COMPARISON_FIGSIZE)
     axes = fig.subplots(2, 2)

@@ -1,10 +1,8 @@
-"""The figure of a whole mission, and the files of ``simulate --mission``.
+"""The figure of a whole mission (``mission.png`` of ``simulate --mission``).
 
 :func:`plot_mission` reads a mission :class:`~airdropsim.results.trajectory.Trajectory`
 (its ``phase`` column and summary) and, optionally, the mission analysis dictionary;
-it recomputes no physics.  :func:`write_mission` writes ``trajectory.csv`` (with the
-integer ``phase`` column), ``summary.json`` (each phase's start and end state, the
-opening-load and pull-up reports) and ``mission.png``.
+it recomputes no physics.  ``report.outputs.write_mission`` writes it beside the files.
 """
 
 from __future__ import annotations
@@ -20,10 +18,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from airdropsim.report.paths import MISSION_FIGURE_NAME, output_path
 from airdropsim.results.mission import AFTER_CUT_PHASES, in_phases
 from airdropsim.results.trajectory import Trajectory
 
-__all__ = ["PHASE_COLORS", "plot_mission", "write_mission"]
+__all__ = ["PHASE_COLORS", "plot_mission"]
 
 DPI = 150
 FIGSIZE = (13.0, 15.0)
@@ -87,10 +86,7 @@ def plot_mission(
     speeds, attitude with the angle of attack and flight-path angle, and the load
     factors of the whole mission.
     """
-    path = Path(path)
-    if path.is_dir():
-        path = path / "mission.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
+    path = output_path(path, MISSION_FIGURE_NAME)
     spans = _spans(traj)
     t = traj["t"]
     fig = _new_figure()
@@ -235,23 +231,3 @@ def plot_mission(
     fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8)
     fig.savefig(path)
     return path
-
-
-def write_mission(
-    traj: Trajectory,
-    out_dir: str | Path,
-    analysis: Mapping[str, Any] | None = None,
-    *,
-    plot: bool = True,
-) -> dict[str, Path]:
-    """Write trajectory.csv, summary.json (with ``mission_analysis``) and mission.png."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    extra = {"mission_analysis": dict(analysis)} if analysis is not None else None
-    paths = {
-        "trajectory.csv": traj.write_csv(out / "trajectory.csv"),
-        "summary.json": traj.write_summary(out / "summary.json", extra),
-    }
-    if plot:
-        paths["mission.png"] = plot_mission(traj, out / "mission.png", analysis)
-    return paths

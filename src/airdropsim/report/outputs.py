@@ -1,17 +1,65 @@
 """Write the files of the commands: a simulation (trajectory.csv, summary.json,
-trajectory.png), a sweep, a model comparison, a computed air release point."""
+trajectory.png), a mission (mission.png), a sweep, a model comparison, a computed air
+release point."""
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Mapping
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from airdropsim.analysis.carp import CarpSolution
-from airdropsim.analysis.compare import ModelComparison
-from airdropsim.analysis.descent import DescentAnalysis
-from airdropsim.report.comparison_plot import plot_model_comparison
-from airdropsim.report.plots import plot_trajectory
-from airdropsim.results.sweep import SweepResult
-from airdropsim.results.trajectory import Trajectory
+from airdropsim.report.paths import DEFAULT_TRAJECTORY_NAME, MISSION_FIGURE_NAME, output_path
+
+if TYPE_CHECKING:  # annotations only: importing this module loads no plotting module
+    from airdropsim.analysis.beside import BesideJob
+    from airdropsim.analysis.carp import CarpSolution
+    from airdropsim.analysis.compare import ModelComparison
+    from airdropsim.analysis.descent import DescentAnalysis
+    from airdropsim.results.sweep import SweepResult
+    from airdropsim.results.trajectory import Trajectory
+
+#: The figures a prepared process draws (:func:`prepare_figure`): file name -> the
+#: module (imported by that process) and its function ``f(traj, path, ...) -> Path``.
+FIGURES = {
+    DEFAULT_TRAJECTORY_NAME: ("airdropsim.report.plots", "plot_trajectory"),
+    MISSION_FIGURE_NAME: ("airdropsim.report.mission_plot", "plot_mission"),
+}
+
+
+def prepare_figure(name: str) -> BesideJob:
+    """Start the process that will draw figure ``name`` of :data:`FIGURES`, before the
+    run it shows.
+
+    It imports the plotting modules (about 0.45 s) while this process integrates, and
+    draws the figure once :func:`write_simulation` or :func:`write_mission` hands it the
+    trajectory (``analysis.beside.prepare_beside``; in line where a fork is not safe).
+    The caller cancels it in a ``finally`` (a run that fails never gives it one).
+    """
+    from airdropsim.analysis.beside import prepare_beside
+
+    module, _ = FIGURES[name]
+    return prepare_beside(name, partial(_draw, name), imports=(module,))
+
+
+def _draw(name: str, arg: tuple[tuple, dict]) -> None:
+    module, function = FIGURES[name]
+    args, kwargs = arg
+    getattr(importlib.import_module(module), function)(*args, **kwargs)
+
+
+def _figure(name: str, figure: BesideJob | None, traj, path: Path, *args, **kwargs) -> Path:
+    """Draw figure ``name`` of ``traj`` into ``path`` (by ``figure``'s process, or here)
+    and return the file written (``path``, or ``path / name`` when it is a folder)."""
+    written = output_path(path, name)  # where the figure's function writes
+    job = ((traj, path, *args), kwargs)
+    if figure is None:
+        _draw(name, job)
+    else:
+        figure.give(job)
+        figure.wait()
+    return written
 
 
 def write_simulation(
@@ -20,11 +68,14 @@ def write_simulation(
     *,
     analysis: DescentAnalysis | None = None,
     plot: bool = True,
+    figure: BesideJob | None = None,
 ) -> dict[str, Path]:
     """Write the standard outputs of one run into ``out_dir``; return their paths.
 
     With ``analysis``, the stabilisation and release points go into summary.json
-    (key ``descent_analysis``) and are marked on the plot.
+    (key ``descent_analysis``) and are marked on the plot.  With ``figure`` (from
+    :func:`prepare_figure`), the plot is drawn by that process, and written
+    when this returns.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -39,8 +90,38 @@ def write_simulation(
             markers["stabilised"] = analysis.stabilization.t
         if analysis is not None and analysis.release.found:
             markers["release point"] = analysis.release.t
-        paths["trajectory.png"] = plot_trajectory(
-            traj, out / "trajectory.png", markers=markers or None
+        paths["trajectory.png"] = _figure(
+            DEFAULT_TRAJECTORY_NAME,
+            figure,
+            traj,
+            out / DEFAULT_TRAJECTORY_NAME,
+            markers=markers or None,
+        )
+    return paths
+
+
+def write_mission(
+    traj: Trajectory,
+    out_dir: str | Path,
+    analysis: Mapping[str, Any] | None = None,
+    *,
+    plot: bool = True,
+    figure: BesideJob | None = None,
+) -> dict[str, Path]:
+    """Write trajectory.csv (with its integer ``phase`` column), summary.json (with
+    ``mission_analysis``: each phase's start and end state, the opening-load and pull-up
+    reports) and mission.png (drawn by ``figure``'s process when given, as
+    :func:`write_simulation`)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    extra = {"mission_analysis": dict(analysis)} if analysis is not None else None
+    paths = {
+        "trajectory.csv": traj.write_csv(out / "trajectory.csv"),
+        "summary.json": traj.write_summary(out / "summary.json", extra),
+    }
+    if plot:
+        paths["mission.png"] = _figure(
+            MISSION_FIGURE_NAME, figure, traj, out / MISSION_FIGURE_NAME, analysis
         )
     return paths
 
@@ -67,6 +148,8 @@ def write_sweep(result: SweepResult, out_dir: str | Path, *, plots: bool = True)
 def write_comparison(result: ModelComparison, out_dir: str | Path) -> dict[str, Path]:
     """Write compare.json and model_comparison.png into ``out_dir``."""
     import json
+
+    from airdropsim.report.comparison_plot import plot_model_comparison
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

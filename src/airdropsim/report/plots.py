@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
+from airdropsim.report.paths import DEFAULT_TRAJECTORY_NAME, output_path
 from airdropsim.results.trajectory import COLUMNS, Trajectory
 
 #: Resolution of every PNG written here, dots per inch.
@@ -56,20 +57,10 @@ EXTRA_COLORS = ("tab:red", "tab:purple", "tab:brown", "tab:pink")
 #: Colours of event markers: chosen apart from the first tab10 colours used by the series.
 MARKER_COLORS = ("black", "tab:pink", "tab:olive", "tab:cyan", "dimgray", "darkgoldenrod")
 
-DEFAULT_TRAJECTORY_NAME = "trajectory.png"
 DEFAULT_COMPARISON_NAME = "model_comparison.png"
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def _output_path(path: str | Path, default_name: str) -> Path:
-    """``path`` itself, or ``path / default_name`` when ``path`` is a directory."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / default_name
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 def _new_figure(figsize: tuple[float, float]) -> Figure:
@@ -513,7 +504,7 @@ def plot_trajectory(
     """
     _check(traj)
     marks = _normalise_markers(markers)
-    out = _output_path(path, DEFAULT_TRAJECTORY_NAME)
+    out = output_path(path, DEFAULT_TRAJECTORY_NAME)
     times = _col(traj, "t")
 
     fig = _new_figure(TRAJECTORY_FIGSIZE)

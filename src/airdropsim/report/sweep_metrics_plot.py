@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 
+from airdropsim.report.paths import output_path
 from airdropsim.report.sweep_plots import (
     _METRICS,
     DEFAULT_METRICS_NAME,
@@ -30,7 +31,6 @@ from airdropsim.report.sweep_plots import (
     _metric_label,
     _new_figure,
     _number,
-    _output_path,
     _save,
 )
 from airdropsim.results.sweep import SweepResult
@@ -199,7 +199,7 @@ def plot_sweep_metrics(result: SweepResult, path: str | Path) -> Path:
         No axes or rows that do not match the axes.
     """
     keys, shape = _check(result)
-    out = _output_path(path, DEFAULT_METRICS_NAME)
+    out = output_path(path, DEFAULT_METRICS_NAME)
     rows = _case_rows(result, shape)
 
     fig = _new_figure()

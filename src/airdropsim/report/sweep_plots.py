@@ -28,6 +28,7 @@ from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from airdropsim.report.paths import output_path
 from airdropsim.results.sweep import SWEEP_COLUMNS, SweepResult
 
 #: Resolution of every PNG written here, dots per inch.
@@ -82,15 +83,6 @@ _CRITERION_NAMES = {
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def _output_path(path: str | Path, default_name: str) -> Path:
-    """``path`` itself, or ``path / default_name`` when ``path`` is a directory."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / default_name
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 def _new_figure() -> Figure:
@@ -327,7 +319,7 @@ def plot_sweep_trajectories(result: SweepResult, path: str | Path) -> Path:
         raise ValueError(
             f"trajectory shape {x_all.shape} does not match axes {shape} and {t.size} times"
         )
-    out = _output_path(path, DEFAULT_TRAJECTORIES_NAME)
+    out = output_path(path, DEFAULT_TRAJECTORIES_NAME)
     rows = _case_rows(result, shape)
     t_end = _window_end(result)
     keep = t <= t_end + 1e-9

@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from airdropsim.analysis import dispersion_stats
+from airdropsim.analysis.beside import start_beside
 from airdropsim.analysis.dispersion_stats import wilson_interval
-from airdropsim.analysis.montecarlo.beside import start_beside
 from airdropsim.analysis.montecarlo.chunks import (
     Campaign,
     CampaignError,
