@@ -15,7 +15,7 @@ from airdropsim.analysis.descent import analyse_descent
 from airdropsim.analysis.mission import analyse_mission
 from airdropsim.integrate.mission import run_mission
 from airdropsim.integrate.simulate import simulate
-from airdropsim.report.outputs import write_mission, write_simulation
+from airdropsim.report.outputs import prepare_figure, write_mission, write_simulation
 from airdropsim.scenario.load import reference_scenario
 from tests.integration.test_cli import assert_one_line_error, run
 
@@ -80,3 +80,11 @@ def test_a_figure_that_cannot_be_written_is_one_line_with_the_other_files_writte
     proc = run("simulate", "--model", "pointmass", "--out", str(out))
     assert_one_line_error(proc, f"{out / 'trajectory.png' / 'trajectory.png'}: Is a directory")
     assert (out / "trajectory.csv").is_file() and (out / "summary.json").is_file()
+
+
+def test_a_figure_prepared_for_one_file_refuses_to_draw_another(tmp_path):
+    traj = simulate(reference_scenario(), "pointmass")
+    with prepare_figure("trajectory.png") as figure:
+        with pytest.raises(ValueError, match="trajectory.png was prepared, not the figure mission"):
+            write_mission(traj, tmp_path, None, figure=figure)
+    assert not (tmp_path / "mission.png").exists()

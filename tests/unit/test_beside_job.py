@@ -14,6 +14,7 @@ import os
 import subprocess
 import sys
 import threading
+import time
 
 import pytest
 
@@ -55,6 +56,33 @@ elif case in ("bug", "oserror"):
     except Exception as err:
         seen["raised"] = [type(err).__name__, str(err), getattr(err, "errno", None),
                           getattr(err, "filename", None)]
+        seen["notes"] = getattr(err, "__notes__", [])
+elif case == "two_alive":  # each child closes the other's pipe ends: no wait hangs
+    t0 = time.perf_counter()
+    a = prepare_beside("job a", write_pid)
+    b = prepare_beside("job b", write_pid)
+    c = start_beside("job c", write_pid, tmp / "c.txt")
+    seen["forked"] = None not in (a.pid, b.pid, c.pid)
+    a.give(tmp / "a.txt")
+    a.wait()
+    c.wait()
+    b.give(tmp / "b.txt")
+    b.wait()
+    seen["seconds"] = time.perf_counter() - t0
+    seen["ran"] = sorted(p.name for p in tmp.iterdir())
+elif case == "orphan":  # the parent dies, another process holds the pipe open
+    job = prepare_beside("the test file", write_pid)
+    holder = os.fork()
+    if holder == 0:  # off the test's output pipes, which it would hold open too
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        time.sleep(60)
+        os._exit(0)
+    seen["forked"] = job.pid is not None
+    seen["child"], seen["holder"] = job.pid, holder
+    print(json.dumps(seen), flush=True)
+    os._exit(0)  # without giving, waiting or cancelling
 elif case == "killed":
     job = start_beside("the dispersion figure", lambda _a: os.kill(os.getpid(), 9), None)
     seen["forked"] = job.pid is not None
@@ -158,10 +186,44 @@ def test_the_job_runs_once_in_a_child_process_and_is_done_when_waited_for(tmp_pa
     assert seen["reaped"]
 
 
-def test_a_bug_in_the_job_is_raised_in_the_driver_with_its_traceback_on_stderr(tmp_path):
+def test_a_bug_in_the_job_is_raised_in_the_driver_with_the_childs_traceback_as_a_note(tmp_path):
     seen, err = _run("bug", tmp_path)
     assert seen["raised"][:2] == ["ValueError", "no ink left"]  # as the job raised it
-    assert "Traceback" in err
+    (note,) = seen["notes"]
+    assert "in the child process of the dispersion figure" in note
+    assert "Traceback" in note and "no ink left" in note
+    assert "Traceback" not in err  # printed once, by whoever reports the error
+
+
+def test_two_live_jobs_do_not_wait_for_each_others_pipes(tmp_path):
+    seen, _ = _run("two_alive", tmp_path)
+    assert seen["ran"] == ["a.txt", "b.txt", "c.txt"]
+    assert seen["seconds"] < 10.0
+
+
+def _ended(pid: int) -> bool:
+    """The process is gone, or a zombie (a container's init need not reap orphans)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except FileNotFoundError:
+        return True
+
+
+def test_a_prepared_child_whose_parent_died_ends_even_if_its_pipe_stays_open(tmp_path):
+    """Another process forked from the parent holds the argument pipe open, so no end of
+    file comes: the child notices that its parent is gone (it checks each second)."""
+    t0 = time.monotonic()
+    seen, _ = _run("orphan", tmp_path)  # returns when the child, holding its stdout, ends
+    try:
+        assert time.monotonic() - t0 < 20.0  # not the 60 s of the holder's sleep
+        deadline = time.monotonic() + 15.0
+        while not _ended(seen["child"]) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert _ended(seen["child"])
+        assert not (tmp_path / "pid.txt").exists()  # it ran nothing
+    finally:
+        os.kill(seen["holder"], 9)
 
 
 def test_an_oserror_of_the_job_comes_back_as_itself_for_the_one_line_message(tmp_path):
@@ -258,6 +320,8 @@ def test_with_another_thread_alive_a_prepared_job_runs_in_line_when_waited_for(
     assert not out.exists()  # when waited for
     job.wait()
     assert int(out.read_text()) == os.getpid()
-    never = prepare_beside("the test file", lambda path: path.write_text("ran"))
+    never_out = tmp_path / "never.txt"
+    never = prepare_beside("the test file", lambda _arg: never_out.write_text("ran"))
     never.wait()  # never given: nothing runs
     never.cancel()
+    assert not never_out.exists()

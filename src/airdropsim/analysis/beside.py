@@ -11,8 +11,9 @@ Two uses, one mechanism:
   the modules the job needs (matplotlib, say) while the process computes, and waits for
   the argument, which :meth:`BesideJob.give` sends it (pickled, through a pipe).
   ``airdropsim simulate`` draws ``trajectory.png`` so: the plotting modules load while
-  the trajectory is integrated, and the figure is drawn while the other files and the
-  page are written.
+  the trajectory is integrated (about 0.45 s of the command), and the figure is drawn
+  while ``trajectory.csv`` and ``summary.json`` are written; the page, which lists the
+  folder's files, is written once the figure is there.
 
 The fork is made only when it is safe: on a platform with ``os.fork`` and when this
 process runs no other Python thread (a Dask client's event loop or a progress bar's
@@ -28,7 +29,9 @@ from __future__ import annotations
 import importlib
 import os
 import pickle
+import select
 import signal
+import struct
 import sys
 import threading
 import traceback
@@ -39,6 +42,12 @@ __all__ = ["BesideJob", "prepare_beside", "start_beside"]
 
 #: Most bytes of the child's pickled exception read back by the driver.
 REASON_BYTES = 1 << 16
+#: The argument's length, ahead of its pickled bytes on the pipe: the child reads that
+#: many, not to the pipe's end, which any process forked since holds open too (a short
+#: read is a parent that died while sending: the child then ends quietly).
+_LENGTH = struct.Struct("<Q")
+#: How often a prepared child waiting for its argument checks that its parent lives, s.
+ORPHAN_CHECK_SECONDS = 1.0
 
 
 @dataclass
@@ -47,7 +56,8 @@ class BesideJob:
 
     ``pid`` is None when no child was forked: ``wait`` then runs ``in_line`` itself.  A
     prepared job (:func:`prepare_beside`) runs once it is given its argument
-    (:meth:`give`); one never given does nothing.
+    (:meth:`give`); one never given does nothing.  In a ``with`` block, leaving the
+    block ends a job not waited for (:meth:`cancel`).
     """
 
     label: str
@@ -62,7 +72,6 @@ class BesideJob:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        """Leaving a ``with`` block ends a job not waited for (:meth:`cancel`)."""
         self.cancel()
 
     def give(self, arg: object) -> None:
@@ -75,10 +84,14 @@ class BesideJob:
             self.in_line = lambda: job(arg)
         if self.arg_fd is None:
             return
-        data = memoryview(pickle.dumps(arg, protocol=pickle.HIGHEST_PROTOCOL))
+        self._send(pickle.dumps(arg, protocol=pickle.HIGHEST_PROTOCOL))
+
+    def _send(self, data: bytes) -> None:
+        """Send the argument's bytes (empty: no argument, the child ends) and close."""
+        view = memoryview(_LENGTH.pack(len(data)) + data)
         try:
-            while data:
-                data = data[os.write(self.arg_fd, data) :]
+            while view:
+                view = view[os.write(self.arg_fd, view) :]
         except BrokenPipeError:  # the child is gone: wait() says how it ended
             pass
         finally:
@@ -90,37 +103,61 @@ class BesideJob:
             self.arg_fd = None
 
     def wait(self) -> None:
-        """Wait for the job and raise its exception, if any (as the job raised it; one
-        that cannot be passed back becomes a ``RuntimeError`` naming the job).  An
-        interruption while waiting ends the child first (:meth:`cancel`)."""
+        """Wait for the job and raise its exception, if any (as the job raised it, with
+        the child's traceback as a note; one that cannot be passed back becomes a
+        ``RuntimeError`` naming the job).  An interruption while waiting ends the child
+        first (:meth:`cancel`)."""
         self.pending = None
         if self.pid is None:
             if self.in_line is not None:
                 run, self.in_line = self.in_line, None
                 run()
             return
-        self._close_arg()  # a prepared job never given ends without running
+        if self.arg_fd is not None:  # a prepared job never given: its child ends
+            self._send(b"")
         try:
-            reason = b""
-            while chunk := os.read(self.reason_fd, REASON_BYTES):
-                reason += chunk
-            _, status = os.waitpid(self.pid, 0)
+            reason = _read_all(self.reason_fd)  # to the end: the child has exited
         except BaseException:
             self.cancel()
             raise
-        os.close(self.reason_fd)
-        self.pid = None
-        code = os.waitstatus_to_exitcode(status)
+        status = self._reap()
+        code = None if status is None else os.waitstatus_to_exitcode(status)
         if code == 0:
             return
         try:
-            err = pickle.loads(reason)
+            err, child_traceback = pickle.loads(reason)
         except Exception:
             err = None
         if isinstance(err, Exception):
+            if child_traceback:
+                err.add_note(f"in the child process of {self.label}:\n{child_traceback}")
             raise err
-        why = f"its process ended with {code}" + (" (a signal)" if code < 0 else "")
+        if code is None:
+            why = "its process was reaped by another part of this program"
+        else:
+            why = f"its process ended with {code}" + (" (a signal)" if code < 0 else "")
         raise RuntimeError(f"{self.label} failed (in its child process): {why}")
+
+    def _reap(self) -> int | None:
+        """Reap the child and return its wait status (None: another waiter reaped it),
+        with Ctrl-C and SIGTERM held off until ``pid`` is cleared (so that :meth:`cancel`
+        never signals a reaped, perhaps reused, process id)."""
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        try:
+            try:
+                _, status = os.waitpid(self.pid, 0)
+            except ChildProcessError:
+                status = None
+            self.pid = None
+            self._close_reason()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        return status
+
+    def _close_reason(self) -> None:
+        if self.reason_fd is not None:
+            os.close(self.reason_fd)
+            self.reason_fd = None
 
     def cancel(self) -> None:
         """End a job still running (the driver is failing or being interrupted)."""
@@ -130,11 +167,9 @@ class BesideJob:
             return
         try:
             os.kill(self.pid, signal.SIGKILL)
-            os.waitpid(self.pid, 0)
-        except (ProcessLookupError, ChildProcessError):  # already gone and reaped
+        except ProcessLookupError:
             pass
-        os.close(self.reason_fd)
-        self.pid = None
+        self._reap()
 
 
 def start_beside(label: str, job: Callable[[object], object], arg: object) -> BesideJob:
@@ -147,12 +182,11 @@ def start_beside(label: str, job: Callable[[object], object], arg: object) -> Be
         What the job makes (``"the dispersion figure"``), for an error message.
     job : callable
         Called with ``arg``; its return value is discarded.  In the child an exception
-        is passed back to :meth:`BesideJob.wait` (pickled; with its traceback on stderr
-        when it is not an ``OSError``, as a failure there is a bug).
+        is passed back to :meth:`BesideJob.wait` (pickled, with its traceback as text).
     arg : object
         The job's argument (the campaign's result).
     """
-    started = _fork(label, job, arg, arg_pipe=None, imports=())
+    started = _fork(label, job, arg, arg_pipe=False, imports=())
     if started is None:
         return BesideJob(label, in_line=lambda: job(arg))
     return started
@@ -178,7 +212,7 @@ def prepare_beside(
     return started
 
 
-def _fork(label, job, arg, arg_pipe, imports) -> BesideJob | None:
+def _fork(label, job, arg, arg_pipe: bool, imports) -> BesideJob | None:
     """Fork the child of a job; None when that is not safe or fails."""
     if not hasattr(os, "fork") or threading.active_count() > 1:
         return None
@@ -194,9 +228,10 @@ def _fork(label, job, arg, arg_pipe, imports) -> BesideJob | None:
                 os.close(fd)
         return None
     if pid == 0:
-        if arg_write is not None:
-            os.close(arg_write)
-        _child(job, arg, read_fd, write_fd, arg_read, imports)  # never returns
+        for fd in (read_fd, arg_write):  # the ends that are not the child's
+            if fd is not None:
+                os.close(fd)
+        _child(job, arg, write_fd, arg_read, imports)  # never returns
     os.close(write_fd)
     if arg_read is not None:
         os.close(arg_read)
@@ -210,16 +245,38 @@ def _read_all(fd: int) -> bytes:
     return bytes(data)
 
 
-def _child(job, arg, read_fd: int, write_fd: int, arg_fd: int | None, imports) -> None:
+def _read_argument(fd: int, parent: int) -> bytes | None:
+    """The argument's bytes, or None: none was given, or the parent died before or while
+    sending it (checked each second: a process forked since may hold the pipe open)."""
+    data = bytearray()
+    while True:
+        ready, _, _ = select.select([fd], [], [], ORPHAN_CHECK_SECONDS)
+        if not ready:
+            if os.getppid() != parent:
+                return None
+            continue
+        chunk = os.read(fd, 1 << 20)
+        if not chunk:
+            break
+        data += chunk
+        if len(data) >= _LENGTH.size and len(data) >= _LENGTH.size + _LENGTH.unpack_from(data)[0]:
+            break
+    if len(data) < _LENGTH.size:
+        return None
+    (n,) = _LENGTH.unpack_from(data)
+    return bytes(data[_LENGTH.size :]) if n and len(data) == _LENGTH.size + n else None
+
+
+def _child(job, arg, write_fd: int, arg_fd: int | None, imports) -> None:
     """Run the job and leave with ``os._exit``, whatever happens: never the parent's
     exit handlers, its error paths or its messages.  Ctrl-C and SIGTERM end the child
     (the driver, which receives them too, reports them).  A prepared child first imports
-    its modules and reads its argument; an empty pipe (the job never given) ends it."""
+    its modules and reads its argument; without one it ends at once, quietly."""
     code = 1
+    parent = os.getppid()
     try:
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        os.close(read_fd)
         for name in imports:
             try:
                 importlib.import_module(name)
@@ -227,24 +284,17 @@ def _child(job, arg, read_fd: int, write_fd: int, arg_fd: int | None, imports) -
                 pass
         try:
             if arg_fd is not None:
-                data = _read_all(arg_fd)
-                os.close(arg_fd)
-                if not data:
+                data = _read_argument(arg_fd, parent)
+                if data is None:
                     os._exit(0)
                 arg = pickle.loads(data)  # noqa: S301 - our own parent's bytes
             job(arg)
             code = 0
         except Exception as err:
-            if not isinstance(err, OSError):
-                traceback.print_exc()
             try:
-                message = pickle.dumps(err)
+                message = pickle.dumps((err, traceback.format_exc()))
             except Exception:
                 message = b""
             os.write(write_fd, message[:REASON_BYTES])
-        try:
-            sys.stderr.flush()
-        except Exception:
-            pass
     finally:
         os._exit(code)

@@ -154,8 +154,9 @@ def simulate(
         exit_if_failed(traj)
         return
     from airdropsim.report.outputs import prepare_figure, write_simulation
+    from airdropsim.report.paths import DEFAULT_TRAJECTORY_NAME
 
-    with prepare_figure("trajectory.png") as figure:  # its process loads matplotlib now
+    with prepare_figure(DEFAULT_TRAJECTORY_NAME) as figure:  # it loads matplotlib meanwhile
         from airdropsim.analysis.descent import analyse_descent
         from airdropsim.analysis.outcome import descent_cause
         from airdropsim.integrate.simulate import simulate as run_simulation

@@ -53,11 +53,12 @@ def simulate_mission(s: Scenario, model: str, out: Path, engine: str = "auto") -
     with 1 (:func:`exit_if_failed`).
     """
     from airdropsim.report.outputs import prepare_figure, write_mission
+    from airdropsim.report.paths import MISSION_FIGURE_NAME
     from airdropsim.scenario.inflated_state import load_inflated_state
 
     if s.inflation.external_state:
         load_inflated_state(s.inflation.external_state)  # bad file: one line, before the run
-    with prepare_figure("mission.png") as figure:  # its process loads matplotlib now
+    with prepare_figure(MISSION_FIGURE_NAME) as figure:  # it loads matplotlib meanwhile
         from airdropsim.analysis.mission import analyse_mission
         from airdropsim.integrate.mission import resolve_engine, run_mission
 
@@ -140,10 +141,11 @@ def simulate_external(s: Scenario, model: str, out: Path, engine: str = "auto") 
     Returns the descent trajectory.
     """
     from airdropsim.report.outputs import prepare_figure, write_simulation
+    from airdropsim.report.paths import DEFAULT_TRAJECTORY_NAME
     from airdropsim.scenario.inflated_state import load_inflated_state
 
     load_inflated_state(s.inflation.external_state)  # bad file: one line, before the run
-    with prepare_figure("trajectory.png") as figure:  # its process loads matplotlib now
+    with prepare_figure(DEFAULT_TRAJECTORY_NAME) as figure:  # it loads matplotlib meanwhile
         from airdropsim.analysis.descent import analyse_descent
         from airdropsim.analysis.outcome import descent_cause
         from airdropsim.integrate.simulate import descent_from_inflated_state

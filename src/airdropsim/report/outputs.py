@@ -30,17 +30,21 @@ FIGURES = {
 
 def prepare_figure(name: str) -> BesideJob:
     """Start the process that will draw figure ``name`` of :data:`FIGURES`, before the
-    run it shows.
+    run it shows; use it as a context manager (leaving the block ends it).
 
     It imports the plotting modules (about 0.45 s) while this process integrates, and
     draws the figure once :func:`write_simulation` or :func:`write_mission` hands it the
     trajectory (``analysis.beside.prepare_beside``; in line where a fork is not safe).
-    The caller cancels it in a ``finally`` (a run that fails never gives it one).
+    A run that fails never gives it one, and the ``with`` block ends it.
     """
     from airdropsim.analysis.beside import prepare_beside
 
     module, _ = FIGURES[name]
-    return prepare_beside(name, partial(_draw, name), imports=(module,))
+    return prepare_beside(_label(name), partial(_draw, name), imports=(module,))
+
+
+def _label(name: str) -> str:
+    return f"the figure {name}"
 
 
 def _draw(name: str, arg: tuple[tuple, dict]) -> None:
@@ -49,17 +53,40 @@ def _draw(name: str, arg: tuple[tuple, dict]) -> None:
     getattr(importlib.import_module(module), function)(*args, **kwargs)
 
 
-def _figure(name: str, figure: BesideJob | None, traj, path: Path, *args, **kwargs) -> Path:
-    """Draw figure ``name`` of ``traj`` into ``path`` (by ``figure``'s process, or here)
-    and return the file written (``path``, or ``path / name`` when it is a folder)."""
-    written = output_path(path, name)  # where the figure's function writes
-    job = ((traj, path, *args), kwargs)
-    if figure is None:
-        _draw(name, job)
-    else:
-        figure.give(job)
-        figure.wait()
-    return written
+def _write_run(
+    traj: Trajectory,
+    out: Path,
+    extra: dict | None,
+    figure_name: str | None,
+    figure: BesideJob | None,
+    *args: Any,
+    **kwargs: Any,
+) -> dict[str, Path]:
+    """Write trajectory.csv and summary.json (with ``extra``) and, unless
+    ``figure_name`` is None, that figure of ``traj`` with ``args`` and ``kwargs``: by
+    ``figure``'s process (given the trajectory first, so that it draws while the files
+    are written) or here, after them."""
+    out.mkdir(parents=True, exist_ok=True)
+    job = None
+    if figure_name is not None:
+        path = out / figure_name
+        written = output_path(path, figure_name)  # where the figure's function writes
+        job = ((traj, path, *args), kwargs)
+        if figure is not None:
+            if figure.label != _label(figure_name):
+                raise ValueError(f"{figure.label} was prepared, not {_label(figure_name)}")
+            figure.give(job)
+    paths = {
+        "trajectory.csv": traj.write_csv(out / "trajectory.csv"),
+        "summary.json": traj.write_summary(out / "summary.json", extra),
+    }
+    if job is not None:
+        if figure is None:
+            _draw(figure_name, job)
+        else:
+            figure.wait()
+        paths[figure_name] = written
+    return paths
 
 
 def write_simulation(
@@ -74,30 +101,17 @@ def write_simulation(
 
     With ``analysis``, the stabilisation and release points go into summary.json
     (key ``descent_analysis``) and are marked on the plot.  With ``figure`` (from
-    :func:`prepare_figure`), the plot is drawn by that process, and written
-    when this returns.
+    :func:`prepare_figure`), the plot is drawn by that process, and is written when
+    this returns.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     extra = {"descent_analysis": analysis.to_dict()} if analysis is not None else None
-    paths = {
-        "trajectory.csv": traj.write_csv(out / "trajectory.csv"),
-        "summary.json": traj.write_summary(out / "summary.json", extra),
-    }
-    if plot:
-        markers = {}
-        if analysis is not None and analysis.stabilization.found:
-            markers["stabilised"] = analysis.stabilization.t
-        if analysis is not None and analysis.release.found:
-            markers["release point"] = analysis.release.t
-        paths["trajectory.png"] = _figure(
-            DEFAULT_TRAJECTORY_NAME,
-            figure,
-            traj,
-            out / DEFAULT_TRAJECTORY_NAME,
-            markers=markers or None,
-        )
-    return paths
+    markers = {}
+    if analysis is not None and analysis.stabilization.found:
+        markers["stabilised"] = analysis.stabilization.t
+    if analysis is not None and analysis.release.found:
+        markers["release point"] = analysis.release.t
+    name = DEFAULT_TRAJECTORY_NAME if plot else None
+    return _write_run(traj, Path(out_dir), extra, name, figure, markers=markers or None)
 
 
 def write_mission(
@@ -112,18 +126,9 @@ def write_mission(
     ``mission_analysis``: each phase's start and end state, the opening-load and pull-up
     reports) and mission.png (drawn by ``figure``'s process when given, as
     :func:`write_simulation`)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     extra = {"mission_analysis": dict(analysis)} if analysis is not None else None
-    paths = {
-        "trajectory.csv": traj.write_csv(out / "trajectory.csv"),
-        "summary.json": traj.write_summary(out / "summary.json", extra),
-    }
-    if plot:
-        paths["mission.png"] = _figure(
-            MISSION_FIGURE_NAME, figure, traj, out / MISSION_FIGURE_NAME, analysis
-        )
-    return paths
+    name = MISSION_FIGURE_NAME if plot else None
+    return _write_run(traj, Path(out_dir), extra, name, figure, analysis)
 
 
 def write_sweep(result: SweepResult, out_dir: str | Path, *, plots: bool = True) -> dict[str, Path]:
