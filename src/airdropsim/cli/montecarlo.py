@@ -316,7 +316,8 @@ def simulate_sample(
     from airdropsim.analysis.montecarlo import run_one, sample_scenario
     from airdropsim.integrate.simulate import simulate as run_simulation
     from airdropsim.report.html import write_report
-    from airdropsim.report.outputs import write_simulation
+    from airdropsim.report.outputs import prepare_figure, write_simulation
+    from airdropsim.report.paths import DEFAULT_TRAJECTORY_NAME
     from airdropsim.results.campaign import write_json
     from airdropsim.scenario.dispersion import check_spec
 
@@ -338,8 +339,10 @@ def simulate_sample(
 
         simulate_mission(sc, model, out)
     elif sc is not None:
-        traj = run_simulation(sc, model)
-        paths.update(write_simulation(traj, out, analysis=analyse_descent(traj, sc)))
+        with prepare_figure(DEFAULT_TRAJECTORY_NAME) as figure:  # it loads matplotlib meanwhile
+            traj = run_simulation(sc, model)
+            analysis = analyse_descent(traj, sc)
+            paths.update(write_simulation(traj, out, analysis=analysis, figure=figure))
         paths["report"] = write_report(out, sc)
     console.print(f"sample {index} (seed {seed}, {model}): {row['status']}", markup=False)
     for key in scenario.dispersion:
