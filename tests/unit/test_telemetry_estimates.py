@@ -9,6 +9,7 @@ of 1).  Canopy: closed-form geometry of the hanging pendulum (1e-12: rotations o
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -16,7 +17,13 @@ from scipy import stats
 
 from airdropsim.physics.rotation import quat_from_pitch_yaw_roll
 from airdropsim.telemetry.canopy_estimate import RISER_ANGLE_SIGMA, canopy_along_riser
-from airdropsim.telemetry.estimate import Estimate, EstimateSeries, TelemetryError
+from airdropsim.telemetry.estimate import (
+    QUATERNION_NORM_TOLERANCE,
+    Estimate,
+    EstimateSeries,
+    TelemetryError,
+    unit_quaternions,
+)
 from airdropsim.telemetry.wind_estimate import estimate_wind
 
 NOSE_DOWN = quat_from_pitch_yaw_roll(-math.pi / 2, 0.0, 0.0)
@@ -137,3 +144,21 @@ def test_series_is_time_ordered_and_iterates_estimates():
     assert [e.t for e in s] == [0.0, 0.1]
     with pytest.raises(TelemetryError, match="does not follow"):
         EstimateSeries.from_estimates([e2, e1])
+
+
+def test_unit_quaternions_scales_rows_within_tolerance_and_names_the_first_bad_one():
+    """The readers' one check of a quaternion's norm: within 1e-3 of 1 it is scaled to
+    unit norm (exactly ``q / |q|``); the first row further away, a zero row included,
+    is returned for the reader to name, without a division warning."""
+    good = np.array([[1.0005, 0.0, 0.0, 0.0], [0.5, 0.5, 0.5, 0.5]])
+    unit, norms, bad = unit_quaternions(good)
+    assert bad is None
+    assert np.array_equal(unit, good / np.linalg.norm(good, axis=1)[:, None])
+    assert np.allclose(np.linalg.norm(unit, axis=1), 1.0, rtol=0, atol=1e-15)
+    off = 1.0 + 2 * QUATERNION_NORM_TOLERANCE
+    rows = np.array([[1.0, 0, 0, 0], [0, 0, 0, 0], [off, 0, 0, 0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _, norms, bad = unit_quaternions(rows)
+    assert bad == 1 and norms[1] == 0.0
+    assert unit_quaternions(rows[[0, 2]])[2] == 1

@@ -52,6 +52,7 @@ from airdropsim.telemetry.estimate import (
     TelemetryError,
     TelemetryFrame,
     check_geodetic,
+    unit_quaternions,
 )
 
 __all__ = ["ESTIMATE_QUANTITIES", "read_estimates_csv", "write_estimates_csv"]
@@ -257,13 +258,11 @@ def read_estimates_csv(path: str | Path, frame: TelemetryFrame | None = None) ->
     sig = {}
     for attr, (names, _, to_si) in _SIGMAS.items():
         sig[attr] = stack(names) * to_si if table.has(*names) else None
-    norms = np.linalg.norm(att, axis=1)
-    bad = np.flatnonzero(np.abs(norms - 1.0) > 1e-3)
-    if bad.size:
-        i = int(bad[0])
-        raise TelemetryError(f"{src}: line {lines[i]}: quaternion norm {norms[i]:.6g} is not 1")
+    att, norms, bad = unit_quaternions(att)
+    if bad is not None:
+        raise TelemetryError(f"{src}: line {lines[bad]}: quaternion norm {norms[bad]:.6g} is not 1")
     for attr, values in sig.items():
         if values is not None and np.any(values < 0):
             i = int(np.flatnonzero(np.any(values < 0, axis=1))[0])
             raise TelemetryError(f"{src}: line {lines[i]}: {attr} is negative")
-    return EstimateSeries(t, pos, vel, att / norms[:, None], rates, **sig, source=src)
+    return EstimateSeries(t, pos, vel, att, rates, **sig, source=src)

@@ -19,12 +19,14 @@ import numpy as np
 from airdropsim.physics.rotation import dcm_to_pitch_yaw_roll, quat_to_dcm_many
 
 __all__ = [
+    "QUATERNION_NORM_TOLERANCE",
     "SIGMA_NAMES",
     "Estimate",
     "EstimateSeries",
     "TelemetryError",
     "TelemetryFrame",
     "check_geodetic",
+    "unit_quaternions",
 ]
 
 #: Names of the optional 1-sigma uncertainties: position and velocity in ground axes (m,
@@ -32,7 +34,8 @@ __all__ = [
 #: (rad/s).
 SIGMA_NAMES = ("position_sigma", "velocity_sigma", "attitude_sigma", "rate_sigma")
 
-#: A quaternion whose norm is further than this from 1 is refused (not renormalised).
+#: A quaternion whose norm is further than this from 1 is refused; one within it is
+#: scaled to unit norm.
 QUATERNION_NORM_TOLERANCE = 1e-3
 
 
@@ -62,6 +65,17 @@ class TelemetryFrame:
         site = scenario.site
         origin = (site.latitude, site.longitude, site.altitude) if site.geodetic else None
         return cls(float(scenario.deployment.track_heading), origin)
+
+
+def unit_quaternions(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, int | None]:
+    """Rows of ``q`` (n, 4) scaled to unit norm, their norms, and the first row whose norm
+    is further than :data:`QUATERNION_NORM_TOLERANCE` from 1 (None: every row is within;
+    the reader names that row in its own words)."""
+    norms = np.linalg.norm(q, axis=1)
+    bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero row is the bad one
+        unit = q / norms[:, None]
+    return unit, norms, (int(bad[0]) if bad.size else None)
 
 
 def check_geodetic(lat, lon, source: str, names: tuple[str, str], t=None, lines=None) -> None:

@@ -40,7 +40,12 @@ from collections.abc import Callable
 import numpy as np
 
 from airdropsim.physics import frames
-from airdropsim.telemetry.estimate import Estimate, TelemetryError, TelemetryFrame
+from airdropsim.telemetry.estimate import (
+    QUATERNION_NORM_TOLERANCE,
+    Estimate,
+    TelemetryError,
+    TelemetryFrame,
+)
 
 __all__ = [
     "DEFAULT_ORIGIN",
@@ -276,7 +281,7 @@ class EstimateAssembler:
         if msg.get_type() == "ATTITUDE_QUATERNION":
             q = np.array(self._finite(msg, ("q1", "q2", "q3", "q4")))
             norm = float(np.linalg.norm(q))
-            if abs(norm - 1.0) > 1e-3:
+            if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
                 raise _Bad("bad quaternion", f"quaternion norm {norm:.6g} is not 1")
             q_ned = q / norm
         else:

@@ -36,6 +36,7 @@ from airdropsim.telemetry.estimate import (
     TelemetryError,
     TelemetryFrame,
     check_geodetic,
+    unit_quaternions,
 )
 
 __all__ = ["ULOG_TOPICS", "read_ulog"]
@@ -167,11 +168,10 @@ def read_ulog(
     vel = np.column_stack(frames.ned_to_ground(local["vx"], local["vy"], local["vz"], psi))
     ia = _latest(att, t, max_age, "vehicle_attitude", src)
     q_ned = np.column_stack([att[f"q[{k}]"][ia] for k in range(4)])
-    norms = np.linalg.norm(q_ned, axis=1)
-    if np.any(np.abs(norms - 1.0) > 1e-3):
-        i = int(np.flatnonzero(np.abs(norms - 1.0) > 1e-3)[0])
-        raise TelemetryError(f"{src}: vehicle_attitude: quaternion norm {norms[i]:.6g} is not 1")
-    q = frames.quat_ground_from_ned(q_ned / norms[:, None], psi)
+    q_unit, norms, bad = unit_quaternions(q_ned)
+    if bad is not None:
+        raise TelemetryError(f"{src}: vehicle_attitude: quaternion norm {norms[bad]:.6g} is not 1")
+    q = frames.quat_ground_from_ned(q_unit, psi)
     ir = _latest(rates, t, max_age, "vehicle_angular_velocity", src)
     w = frames.rates_frd_to_body(np.column_stack([rates[f"xyz[{k}]"][ir] for k in range(3)]))
     eph, epv, evh, evv = (local[f] for f in ("eph", "epv", "evh", "evv"))
