@@ -71,7 +71,7 @@ elif case == "two_alive":  # each child closes the other's pipe ends: no wait ha
     seen["seconds"] = time.perf_counter() - t0
     seen["ran"] = sorted(p.name for p in tmp.iterdir())
 elif case == "orphan":  # the parent dies, another process holds the pipe open
-    job = prepare_beside("the test file", write_pid)
+    job = prepare_beside("the test file", lambda _arg: write_pid(tmp / "pid.txt"))
     holder = os.fork()
     if holder == 0:  # off the test's output pipes, which it would hold open too
         null = os.open(os.devnull, os.O_WRONLY)
@@ -83,6 +83,22 @@ elif case == "orphan":  # the parent dies, another process holds the pipe open
     seen["child"], seen["holder"] = job.pid, holder
     print(json.dumps(seen), flush=True)
     os._exit(0)  # without giving, waiting or cancelling
+elif case in ("long_message", "unpicklable"):
+    class PathError(Exception):  # pickles, but its __init__ cannot be called back
+        def __init__(self, path, why):
+            super().__init__(f"{path}: {why}")
+    def long_message(_arg):
+        raise ValueError("x" * 70000)
+    def unpicklable(_arg):
+        raise PathError("dispersion.png", "no ink left")
+    job = prepare_beside("the test figure", long_message if case == "long_message" else unpicklable)
+    seen["forked"] = job.pid is not None
+    job.give(None)
+    try:
+        job.wait()
+    except Exception as err:
+        seen["raised"] = [type(err).__name__, str(err)]
+        seen["notes"] = getattr(err, "__notes__", [])
 elif case == "killed":
     job = start_beside("the dispersion figure", lambda _a: os.kill(os.getpid(), 9), None)
     seen["forked"] = job.pid is not None
@@ -111,15 +127,17 @@ elif case in ("interrupted", "cancelled"):
     except ProcessLookupError:
         seen["reaped"] = True
 elif case == "prepared":
-    def report(path):  # the module was imported by the child itself, before the job
-        path.write_text(json.dumps([os.getpid(), "xml.dom.minidom" in sys.modules]))
+    def report(arg):  # writes to a fixed file: it could run before it is given
+        (tmp / "seen.json").write_text(
+            json.dumps([os.getpid(), "xml.dom.minidom" in sys.modules, arg]))
     job = prepare_beside("the test file", report, imports=("xml.dom.minidom",))
     seen["forked"] = job.pid is not None
     time.sleep(0.2)
     seen["ran_before_given"] = (tmp / "seen.json").exists()
-    job.give(tmp / "seen.json")
+    job.give("the argument")
     job.wait()
-    seen["child"], seen["imported_in_child"] = json.loads((tmp / "seen.json").read_text())
+    seen["child"], seen["imported_in_child"], seen["arg"] = json.loads(
+        (tmp / "seen.json").read_text())
     seen["imported_here"] = "xml.dom.minidom" in sys.modules
     seen["reaped"] = job.pid is None
 elif case == "never_given":
@@ -195,6 +213,18 @@ def test_a_bug_in_the_job_is_raised_in_the_driver_with_the_childs_traceback_as_a
     assert "Traceback" not in err  # printed once, by whoever reports the error
 
 
+def test_an_exception_with_a_long_message_comes_back_whole(tmp_path):
+    seen, _ = _run("long_message", tmp_path)
+    assert seen["raised"] == ["ValueError", "x" * 70000]
+    (note,) = seen["notes"]
+    assert "in the child process of the test figure" in note
+
+
+def test_an_exception_that_does_not_unpickle_comes_back_with_its_type_and_message(tmp_path):
+    seen, _ = _run("unpicklable", tmp_path)
+    assert seen["raised"] == ["RuntimeError", "PathError: dispersion.png: no ink left"]
+
+
 def test_two_live_jobs_do_not_wait_for_each_others_pipes(tmp_path):
     seen, _ = _run("two_alive", tmp_path)
     assert seen["ran"] == ["a.txt", "b.txt", "c.txt"]
@@ -255,6 +285,7 @@ def test_cancel_ends_a_running_child_at_once(tmp_path):
 def test_a_prepared_job_imports_its_modules_in_the_child_and_runs_once_given(tmp_path):
     seen, _ = _run("prepared", tmp_path)
     assert not seen["ran_before_given"]
+    assert seen["arg"] == "the argument"
     assert seen["child"] != seen["driver"]
     assert seen["imported_in_child"] and not seen["imported_here"]
     assert seen["reaped"]

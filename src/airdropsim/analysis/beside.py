@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 __all__ = ["BesideJob", "prepare_beside", "start_beside"]
 
-#: Most bytes of the child's pickled exception read back by the driver.
-REASON_BYTES = 1 << 16
+#: Most characters of the child's traceback passed back with its exception.
+TRACEBACK_CHARS = 1 << 15
 #: The argument's length, ahead of its pickled bytes on the pipe: the child reads that
 #: many, not to the pipe's end, which any process forked since holds open too (a short
 #: read is a parent that died while sending: the child then ends quietly).
@@ -139,19 +139,18 @@ class BesideJob:
         raise RuntimeError(f"{self.label} failed (in its child process): {why}")
 
     def _reap(self) -> int | None:
-        """Reap the child and return its wait status (None: another waiter reaped it),
-        with Ctrl-C and SIGTERM held off until ``pid`` is cleared (so that :meth:`cancel`
-        never signals a reaped, perhaps reused, process id)."""
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        """Reap the child and return its wait status (None: another waiter reaped it).
+
+        ``pid`` is cleared before the wait, so that an interruption during it leaves at
+        worst a zombie of a child that has ended or been killed, and :meth:`cancel` never
+        signals a reaped, perhaps reused, process id.  (Blocking the signals instead does
+        not hold off Ctrl-C: with OpenBLAS's threads alive, another thread takes it.)"""
+        pid, self.pid = self.pid, None
+        self._close_reason()
         try:
-            try:
-                _, status = os.waitpid(self.pid, 0)
-            except ChildProcessError:
-                status = None
-            self.pid = None
-            self._close_reason()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+            _, status = os.waitpid(pid, 0)
+        except ChildProcessError:
+            return None
         return status
 
     def _close_reason(self) -> None:
@@ -220,6 +219,7 @@ def _fork(label, job, arg, arg_pipe: bool, imports) -> BesideJob | None:
     sys.stderr.flush()
     read_fd, write_fd = os.pipe()
     arg_read, arg_write = os.pipe() if arg_pipe else (None, None)
+    parent = os.getpid()
     try:
         pid = os.fork()
     except OSError:  # no memory for the copy, a process limit: the job runs in line
@@ -231,7 +231,7 @@ def _fork(label, job, arg, arg_pipe: bool, imports) -> BesideJob | None:
         for fd in (read_fd, arg_write):  # the ends that are not the child's
             if fd is not None:
                 os.close(fd)
-        _child(job, arg, write_fd, arg_read, imports)  # never returns
+        _child(job, arg, write_fd, arg_read, imports, parent)  # never returns
     os.close(write_fd)
     if arg_read is not None:
         os.close(arg_read)
@@ -246,12 +246,14 @@ def _read_all(fd: int) -> bytes:
 
 
 def _read_argument(fd: int, parent: int) -> bytes | None:
-    """The argument's bytes, or None: none was given, or the parent died before or while
-    sending it (checked each second: a process forked since may hold the pipe open)."""
+    """The argument's bytes, or None: none was given, or the parent (pid ``parent``, taken
+    before the fork) died before or while sending it (checked each second: a process
+    forked since may hold the pipe open)."""
     data = bytearray()
+    poller = select.poll()
+    poller.register(fd, select.POLLIN)
     while True:
-        ready, _, _ = select.select([fd], [], [], ORPHAN_CHECK_SECONDS)
-        if not ready:
+        if not poller.poll(ORPHAN_CHECK_SECONDS * 1e3):
             if os.getppid() != parent:
                 return None
             continue
@@ -267,13 +269,25 @@ def _read_argument(fd: int, parent: int) -> bytes | None:
     return bytes(data[_LENGTH.size :]) if n and len(data) == _LENGTH.size + n else None
 
 
-def _child(job, arg, write_fd: int, arg_fd: int | None, imports) -> None:
+def _reason(err: Exception) -> bytes:
+    """``err`` and its traceback, pickled for :meth:`BesideJob.wait`: the traceback cut to
+    its last :data:`TRACEBACK_CHARS`, and an exception that does not come back from its
+    pickle replaced by a ``RuntimeError`` with its type and message."""
+    text = traceback.format_exc()[-TRACEBACK_CHARS:]
+    try:
+        message = pickle.dumps((err, text))
+        pickle.loads(message)  # noqa: S301 - our own bytes
+        return message
+    except Exception:
+        return pickle.dumps((RuntimeError(f"{type(err).__name__}: {err}"), text))
+
+
+def _child(job, arg, write_fd: int, arg_fd: int | None, imports, parent: int) -> None:
     """Run the job and leave with ``os._exit``, whatever happens: never the parent's
     exit handlers, its error paths or its messages.  Ctrl-C and SIGTERM end the child
     (the driver, which receives them too, reports them).  A prepared child first imports
     its modules and reads its argument; without one it ends at once, quietly."""
     code = 1
-    parent = os.getppid()
     try:
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
@@ -291,10 +305,8 @@ def _child(job, arg, write_fd: int, arg_fd: int | None, imports) -> None:
             job(arg)
             code = 0
         except Exception as err:
-            try:
-                message = pickle.dumps((err, traceback.format_exc()))
-            except Exception:
-                message = b""
-            os.write(write_fd, message[:REASON_BYTES])
+            message = memoryview(_reason(err))
+            while message:  # the driver reads to the end while it waits
+                message = message[os.write(write_fd, message) :]
     finally:
         os._exit(code)
