@@ -41,6 +41,13 @@ def disk_full(_arg):
 def interrupt(signum, frame):
     raise KeyboardInterrupt
 
+def gone(pid):  # ended and reaped (a zombie still answers kill 0)
+    try:
+        os.kill(pid, 0)
+        return False
+    except ProcessLookupError:
+        return True
+
 if case == "once":
     job = start_beside("the test file", write_pid, tmp / "pid.txt")
     seen["forked"] = job.pid is not None
@@ -57,7 +64,7 @@ elif case in ("bug", "oserror"):
         seen["raised"] = [type(err).__name__, str(err), getattr(err, "errno", None),
                           getattr(err, "filename", None)]
         seen["notes"] = getattr(err, "__notes__", [])
-elif case == "two_alive":  # each child closes the other's pipe ends: no wait hangs
+elif case == "two_alive":  # each child reads its argument's length, not to the pipe's end
     t0 = time.perf_counter()
     a = prepare_beside("job a", write_pid)
     b = prepare_beside("job b", write_pid)
@@ -106,26 +113,31 @@ elif case == "killed":
         job.wait()
     except RuntimeError as err:
         seen["raised"] = str(err)
-elif case in ("interrupted", "cancelled"):
-    job = start_beside("a slow job", lambda _a: time.sleep(30), None)
-    seen["forked"] = job.pid is not None
-    pid, t0 = job.pid, time.perf_counter()
-    if case == "interrupted":  # Ctrl-C while the driver waits
-        signal.signal(signal.SIGALRM, interrupt)
-        signal.setitimer(signal.ITIMER_REAL, 0.2)
+elif case in ("interrupted", "cancelled", "left_block"):  # a slow job, ended early
+    t0 = time.perf_counter()
+    if case == "left_block":  # the run fails inside the with block of a prepared job
         try:
-            job.wait()
-        except KeyboardInterrupt:
-            seen["raised"] = "KeyboardInterrupt"
+            with prepare_beside("a slow job", lambda _a: time.sleep(30)) as job:
+                seen["forked"], pid = job.pid is not None, job.pid
+                job.give(None)
+                raise ValueError("the run failed")
+        except ValueError:
+            pass
     else:
-        job.cancel()
-        job.cancel()  # idempotent
+        job = start_beside("a slow job", lambda _a: time.sleep(30), None)
+        seen["forked"], pid = job.pid is not None, job.pid
+        if case == "interrupted":  # Ctrl-C while the driver waits
+            signal.signal(signal.SIGALRM, interrupt)
+            signal.setitimer(signal.ITIMER_REAL, 0.2)
+            try:
+                job.wait()
+            except KeyboardInterrupt:
+                seen["raised"] = "KeyboardInterrupt"
+        else:
+            job.cancel()
+            job.cancel()  # idempotent
     seen["seconds"] = time.perf_counter() - t0
-    try:
-        os.kill(pid, 0)
-        seen["reaped"] = False
-    except ProcessLookupError:
-        seen["reaped"] = True
+    seen["reaped"] = gone(pid)
 elif case == "prepared":
     def report(arg):  # writes to a fixed file: it could run before it is given
         (tmp / "seen.json").write_text(
@@ -146,7 +158,7 @@ elif case == "never_given":
     pid = job.pid
     job.wait()  # ends the waiting child: it runs nothing
     seen["ran"] = any(tmp.iterdir())
-    seen["reaped"] = job.pid is None and not os.path.exists(f"/proc/{pid}")
+    seen["reaped"] = job.pid is None and gone(pid)
 elif case == "prepared_bug":
     job = prepare_beside("the trajectory figure", fail)
     seen["forked"] = job.pid is not None
@@ -165,22 +177,6 @@ elif case == "died_before_given":
         job.wait()
     except RuntimeError as err:
         seen["raised"] = str(err)
-elif case == "left_block":
-    t0 = time.perf_counter()
-    try:
-        with prepare_beside("a slow job", lambda _a: time.sleep(30)) as job:
-            seen["forked"] = job.pid is not None
-            pid = job.pid
-            job.give(None)
-            raise ValueError("the run failed")
-    except ValueError:
-        pass
-    seen["seconds"] = time.perf_counter() - t0
-    try:
-        os.kill(pid, 0)
-        seen["reaped"] = False
-    except ProcessLookupError:
-        seen["reaped"] = True
 print(json.dumps(seen))
 """
 
@@ -264,22 +260,29 @@ def test_an_oserror_of_the_job_comes_back_as_itself_for_the_one_line_message(tmp
     assert "Traceback" not in err
 
 
-def test_a_child_that_dies_is_reported_naming_the_job(tmp_path):
-    seen, _ = _run("killed", tmp_path)
-    assert "the dispersion figure failed (in its child process)" in seen["raised"]
+@pytest.mark.parametrize(
+    ("case", "label"),
+    [("killed", "the dispersion figure"), ("died_before_given", "the trajectory figure")],
+    ids=["while_running", "before_it_was_given_its_argument"],
+)
+def test_a_child_that_dies_is_reported_naming_the_job_when_waited_for(tmp_path, case, label):
+    """Killed while it runs, or (a prepared job) before it is given its argument: the
+    giving is not an error, the wait is."""
+    seen, _ = _run(case, tmp_path)
+    assert f"{label} failed (in its child process)" in seen["raised"]
     assert "ended with -9" in seen["raised"]
 
 
-def test_an_interruption_while_waiting_ends_the_child_at_once(tmp_path):
-    """Ctrl-C in the driver during ``wait`` kills and reaps the child, not waits 30 s."""
-    seen, _ = _run("interrupted", tmp_path)
-    assert seen["raised"] == "KeyboardInterrupt"
+@pytest.mark.parametrize("case", ["interrupted", "cancelled", "left_block"])
+def test_ctrl_c_while_waiting_a_cancel_or_leaving_the_with_block_ends_the_child_at_once(
+    tmp_path, case
+):
+    """The child is killed and reaped at once, not waited for over its 30 s; for Ctrl-C
+    during ``wait``, the interruption is raised in the driver."""
+    seen, _ = _run(case, tmp_path)
     assert seen["seconds"] < 5.0 and seen["reaped"]
-
-
-def test_cancel_ends_a_running_child_at_once(tmp_path):
-    seen, _ = _run("cancelled", tmp_path)
-    assert seen["seconds"] < 5.0 and seen["reaped"]
+    if case == "interrupted":
+        assert seen["raised"] == "KeyboardInterrupt"
 
 
 def test_a_prepared_job_imports_its_modules_in_the_child_and_runs_once_given(tmp_path):
@@ -299,17 +302,6 @@ def test_a_prepared_job_never_given_runs_nothing_and_its_child_ends(tmp_path):
 def test_a_prepared_job_that_fails_on_a_large_argument_raises_in_the_driver(tmp_path):
     seen, _ = _run("prepared_bug", tmp_path)
     assert seen["raised"] == "no ink left"
-
-
-def test_a_prepared_child_that_died_is_reported_when_waited_for_not_when_given(tmp_path):
-    seen, _ = _run("died_before_given", tmp_path)
-    assert "the trajectory figure failed (in its child process)" in seen["raised"]
-    assert "ended with -9" in seen["raised"]
-
-
-def test_leaving_its_with_block_on_an_error_ends_a_prepared_child_at_once(tmp_path):
-    seen, _ = _run("left_block", tmp_path)
-    assert seen["seconds"] < 5.0 and seen["reaped"]
 
 
 @pytest.fixture

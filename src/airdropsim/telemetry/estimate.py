@@ -236,8 +236,10 @@ class EstimateSeries:
             if not np.any(bad) and name in SIGMA_NAMES:
                 bad, rule = np.any(values < 0, axis=1), "is negative (a 1-sigma uncertainty)"
             if not np.any(bad) and name == "quaternion":
-                norms = np.linalg.norm(values, axis=1)
-                bad = np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE
+                first = unit_quaternions(values)[2]  # the readers' rule, one place
+                bad = np.zeros(len(values), dtype=bool)
+                if first is not None:
+                    bad[first] = True
                 rule = "has a norm that is not 1"
             if np.any(bad):
                 i = int(np.flatnonzero(bad)[0])
